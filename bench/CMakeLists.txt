@@ -1,0 +1,1 @@
+# Benchmarks print figures; they never fail on time. See README "Benchmarks".

@@ -1,0 +1,9 @@
+# One GoogleTest executable per abstraction; see cmake/LineworkHelpers.cmake.
+linework_add_test(models_pose_test SOURCES models/pose_test.cpp DEPS linework::models LABELS models)
+linework_add_test(models_camera_test SOURCES models/camera_test.cpp DEPS linework::models LABELS models)
+linework_add_test(models_robot_test SOURCES models/robot_test.cpp DEPS linework::models LABELS models)
+linework_add_test(models_environment_test SOURCES models/environment_test.cpp DEPS linework::models LABELS models)
+linework_add_test(models_mesh_test SOURCES models/mesh_test.cpp DEPS linework::models LABELS models)
+linework_add_test(calibration_file_test SOURCES calibration/calibration_file_test.cpp
+                  DEPS linework::calibration LABELS calibration)
+linework_add_test(agents_message_test SOURCES agents/message_test.cpp DEPS linework::agents LABELS agents)
