@@ -12,6 +12,8 @@ packages=(
   libgtest-dev libgmock-dev libbenchmark-dev
   # models/: geometry, DB files, kinematics, CAD import
   libeigen3-dev libyaml-cpp-dev liborocos-kdl-dev libassimp-dev
+  # calibration/: calibration files (OpenCV FileStorage), later calibration itself
+  libopencv-dev
   # apps/ and logging
   libcli11-dev libspdlog-dev libfmt-dev nlohmann-json3-dev
 )
