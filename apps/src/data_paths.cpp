@@ -1,0 +1,23 @@
+#include "data_paths.hpp"
+
+#include <cstdlib>
+#include <filesystem>
+
+namespace linework::apps {
+
+std::string dataFile(const std::string& relative) {
+  namespace fs = std::filesystem;
+  std::error_code ec;
+  if (const char* env = std::getenv("LINEWORK_DATA_DIR")) {
+    const fs::path p = fs::path(env) / relative;
+    if (fs::exists(p, ec)) return p.string();
+  }
+  const fs::path exe = fs::read_symlink("/proc/self/exe", ec);
+  if (!ec) {
+    const fs::path p = exe.parent_path().parent_path() / "share" / "linework" / relative;
+    if (fs::exists(p, ec)) return p.string();
+  }
+  return (fs::path(LINEWORK_SOURCE_DIR) / relative).string();
+}
+
+}  // namespace linework::apps
