@@ -48,7 +48,10 @@ void rejectUnknownKeys(const Document& doc, const YAML::Node& map,
                        const std::vector<std::string>& known, const std::string& what) {
   if (!map.IsMap()) fail(doc, map, what + " must be a map");
   for (const auto& kv : map) {
-    const std::string key = kv.first.as<std::string>();
+    if (!kv.first.IsScalar() || kv.first.Scalar().empty()) {
+      fail(doc, kv.first, "empty or non-text key in " + what);
+    }
+    const std::string key = kv.first.Scalar();
     if (std::find(known.begin(), known.end(), key) == known.end()) {
       std::string list;
       for (const auto& k : known) list += (list.empty() ? "" : ", ") + k;
