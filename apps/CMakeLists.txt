@@ -1,3 +1,10 @@
-add_executable(linework src/main.cpp)
-target_link_libraries(linework PRIVATE linework::models CLI11::CLI11)
+# apps/: the `linework` command line. It only wires modules.
+add_executable(linework
+  src/main.cpp
+  src/data_paths.cpp
+  src/models_commands.cpp
+  src/inspect_command.cpp)
+target_link_libraries(linework PRIVATE linework::models linework::calibration CLI11::CLI11)
+target_compile_definitions(linework PRIVATE LINEWORK_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+target_compile_options(linework PRIVATE -Wall -Wextra)
 install(TARGETS linework RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})

@@ -10,5 +10,6 @@ linework_add_module(models
     src/kinematics.cpp
     src/environment.cpp
     src/mesh_io.cpp
+    src/db.cpp
   PUBLIC_DEPS Eigen3::Eigen
   PRIVATE_DEPS yaml-cpp orocos-kdl assimp::assimp)

@@ -1,1 +1,75 @@
-int main() { return 0; }
+// The `linework` command line: wires the modules, nothing more (DESIGN.md section 3).
+#include <CLI/CLI.hpp>
+#include <iostream>
+
+#include <linework/models/errors.hpp>
+
+#include "commands.hpp"
+#include "data_paths.hpp"
+
+namespace {
+constexpr const char* kDefaultRobot = "models/robots/lw6_boom/robot.yaml";
+constexpr const char* kDefaultScene = "models/scenes/pole_crossarm/environment.yaml";
+}  // namespace
+
+int main(int argc, char** argv) {
+  namespace apps = linework::apps;
+  CLI::App app{
+      "Linework: open robot controller for a power-distribution-line maintenance robot.\n"
+      "Exit status: 0 success, 1 failure, 2 bad input (file, argument)."};
+  app.require_subcommand(1);
+  app.set_version_flag("--version", "linework 0.1.0");
+
+  CLI::App* models = app.add_subcommand("models", "Robot and Environment DBs: show, import");
+  models->require_subcommand(1);
+  std::string show_file;
+  CLI::App* show =
+      models->add_subcommand("show", "Print a readable summary of a robot or scene file");
+  show->add_option("FILE", show_file, "Robot DB or Environment DB (YAML)")->required();
+
+  apps::ImportArgs import_args;
+  CLI::App* import =
+      models->add_subcommand("import", "Convert a CAD file (.3ds .obj .stl .dae ...) to DB meshes");
+  import->add_option("FILE", import_args.input, "CAD file to read (through assimp)")->required();
+  import->add_option("--out", import_args.out_dir, "Folder to write .obj/.stl/.cao files into")
+      ->required();
+  import
+      ->add_option("--unit-scale", import_args.unit_scale,
+                   "File units to metres (1 for m, 0.001 for mm, 0.0254 for inches)")
+      ->check(CLI::PositiveNumber);
+  import->add_flag("--merge", import_args.merge, "One mesh for the whole file");
+  import->add_flag("--overwrite", import_args.overwrite, "Replace files that exist");
+
+  apps::InspectArgs inspect_args;
+  inspect_args.robot_file = apps::dataFile(kDefaultRobot);
+  inspect_args.scene_file = apps::dataFile(kDefaultScene);
+  CLI::App* inspect = app.add_subcommand(
+      "inspect", "Load robot, scene and stereo calibration together; locate the target feature");
+  inspect->add_option("--robot", inspect_args.robot_file, "Robot DB")->capture_default_str();
+  inspect->add_option("--scene", inspect_args.scene_file, "Environment DB")->capture_default_str();
+  inspect->add_option("--feature", inspect_args.feature, "Feature to locate")
+      ->capture_default_str();
+
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    const int status = app.exit(e);
+    return status == 0 ? 0 : 2;
+  }
+
+  try {
+    if (show->parsed()) return apps::modelsShow(show_file);
+    if (import->parsed()) return apps::modelsImport(import_args);
+    if (inspect->parsed()) return apps::inspect(inspect_args);
+  } catch (const linework::models::ParseError& e) {
+    std::cerr << e.what() << "\n";
+    return 2;
+  } catch (const std::invalid_argument& e) {
+    std::cerr << "linework: " << e.what() << "\n";
+    return 2;
+  } catch (const std::exception& e) {
+    std::cerr << "linework: " << e.what() << "\n";
+    return 1;
+  }
+  return 1;
+}

@@ -203,7 +203,7 @@ void checkLink(const Locations& L, const LinkSpec& link, size_t i) {
   const std::string k = "link/" + std::to_string(i);
   const std::string w = "link '" + link.name + "'";
   for (size_t s = 0; s < link.shapes.size(); ++s) {
-    const ShapeSpec& sh = link.shapes[s];
+    const LinkShape& sh = link.shapes[s];
     const std::string ks = k + "/shape/" + std::to_string(s);
     const std::string ws =
         w + " shape " + std::to_string(s + 1) + " (" + std::string(toString(sh.type)) + ")";
@@ -700,10 +700,10 @@ class Parser {
     return l;
   }
 
-  ShapeSpec shape(const YAML::Node& n, const std::string& k, const std::string& w) {
+  LinkShape shape(const YAML::Node& n, const std::string& k, const std::string& w) {
     at(k, n);
     if (!n.IsMap()) yaml::fail(doc_, n, w + " must be a map");
-    ShapeSpec s;
+    LinkShape s;
     const YAML::Node type = yaml::require(doc_, n, "type", w);
     const std::string t = yaml::asString(doc_, type, w + ".type");
     if (t == "box") {
@@ -1075,7 +1075,7 @@ std::string emitModel(const RobotModel& m, const fs::path& dir) {
     if (l.mass_kg) out << YAML::Key << "mass_kg" << YAML::Value << num(*l.mass_kg);
     if (!l.shapes.empty()) {
       out << YAML::Key << "shapes" << YAML::Value << YAML::BeginSeq;
-      for (const ShapeSpec& s : l.shapes) {
+      for (const LinkShape& s : l.shapes) {
         out << YAML::Flow << YAML::BeginMap;
         out << YAML::Key << "type" << YAML::Value << std::string(toString(s.type));
         switch (s.type) {
@@ -1260,7 +1260,7 @@ void describeJoints(std::ostringstream& s, const std::vector<JointSpec>& joints)
   }
 }
 
-std::string shapeText(const ShapeSpec& sh, const std::string& base_dir) {
+std::string shapeText(const LinkShape& sh, const std::string& base_dir) {
   const auto mm = [](double v) { return fixed(v * 1000, 1); };
   switch (sh.type) {
     case ShapeType::box:
@@ -1438,7 +1438,7 @@ std::string compareRobots(const RobotModel& a, const RobotModel& b, double toler
     if (x.mass_kg && y.mass_kg) d.number(w + ".mass_kg", *x.mass_kg, *y.mass_kg);
     d.count(w + ".shapes", x.shapes.size(), y.shapes.size());
     for (size_t s = 0; s < std::min(x.shapes.size(), y.shapes.size()); ++s) {
-      const ShapeSpec &p = x.shapes[s], &q = y.shapes[s];
+      const LinkShape &p = x.shapes[s], &q = y.shapes[s];
       const std::string ws = w + ".shapes[" + std::to_string(s) + "]";
       d.str(ws + ".type", std::string(toString(p.type)), std::string(toString(q.type)));
       d.pose(ws + ".T_link_shape", p.T_link_shape, q.T_link_shape);

@@ -543,7 +543,7 @@ TEST_F(RoundTrip, WriteRobotOfAModelBuiltInCode) {
   j.effort_limit = 150;
   m.arm.joints.push_back(j);
   m.links = {{"b", {}, {0.1, 0.2, 0.3, 1}, 2.5}, {"c", {}, {1, 1, 1, 0.5}, std::nullopt}};
-  lm::ShapeSpec s;
+  lm::LinkShape s;
   s.type = lm::ShapeType::cylinder;
   s.radius_m = 0.05;
   s.length_m = 0.3;

@@ -102,7 +102,7 @@ enum class ShapeType { box, cylinder, sphere, mesh };
 std::string_view toString(ShapeType type);
 
 /// A visual/collision shape of a link, in metres.
-struct ShapeSpec {
+struct LinkShape {
   ShapeType type = ShapeType::box;
   /// Pose of the shape in the link frame: the centre of a box, cylinder or sphere
   /// (a cylinder's axis is the shape's z), the origin of a mesh.
@@ -116,7 +116,7 @@ struct ShapeSpec {
 
 struct LinkSpec {
   std::string name;
-  std::vector<ShapeSpec> shapes;
+  std::vector<LinkShape> shapes;
   Eigen::Vector4d colour_rgba{0.7, 0.7, 0.7, 1.0};  ///< Each in [0, 1].
   std::optional<double> mass_kg;                    ///< > 0 when given.
 };
