@@ -277,10 +277,19 @@ TEST(EnvironmentFile, LoadWriteLoadRoundTripAfterUpdate) {
   EXPECT_NE(text.find("mesh: {primitive: box, size_m: [0.075, 1.8, 0.075], drill_holes: true, "
                       "segments: 32}"),
             std::string::npos);
-  // (A temp folder shares only the root with the source tree: the path is absolute.)
-  const std::string abs =
-      fs::absolute("models/scenes/pole_crossarm/crossarm.cao").lexically_normal().generic_string();
-  EXPECT_NE(text.find("tracker_model: " + abs + "\n"), std::string::npos) << abs;
+  // Moved to another folder, the tracker path is rewritten (relative to the new file,
+  // or absolute when the two share only the root) and still names the same file.
+  const fs::path abs = fs::absolute("models/scenes/pole_crossarm/crossarm.cao").lexically_normal();
+  const std::string key = "tracker_model: ";
+  size_t found = std::string::npos;
+  for (size_t pos = text.find(key); pos != std::string::npos; pos = text.find(key, pos + 1)) {
+    const size_t end = text.find('\n', pos);
+    const fs::path written = text.substr(pos + key.size(), end - pos - key.size());
+    const fs::path resolved =
+        (written.is_absolute() ? written : path.parent_path() / written).lexically_normal();
+    if (resolved == abs) found = pos;
+  }
+  EXPECT_NE(found, std::string::npos) << "no tracker_model naming " << abs << " in\n" << text;
   // Saved beside the original, the paths stay as the person wrote them.
   EXPECT_NE(env.toYaml(kScene).find("tracker_model: crossarm.cao\n"), std::string::npos);
 }
