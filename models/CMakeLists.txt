@@ -11,5 +11,6 @@ linework_add_module(models
     src/environment.cpp
     src/mesh_io.cpp
     src/db.cpp
+    src/hardware.cpp
   PUBLIC_DEPS Eigen3::Eigen
   PRIVATE_DEPS yaml-cpp orocos-kdl assimp::assimp)

@@ -38,18 +38,7 @@ constexpr double kRotationTolerance = 1e-9;
 
 /// Shortest decimal text that reads back within 1e-12 (relative above 1) of v:
 /// "0.3" rather than "0.29999999999999999", exact enough for the DB.
-std::string num(double v) {
-  if (!std::isfinite(v)) return std::isnan(v) ? "nan" : (v > 0 ? "inf" : "-inf");
-  if (std::abs(v) < 1e-13) return "0";
-  for (int digits = 6; digits <= 17; ++digits) {
-    std::ostringstream s;
-    s << std::setprecision(digits) << v;
-    if (std::abs(std::stod(s.str()) - v) <= 1e-12 * std::max(1.0, std::abs(v))) return s.str();
-  }
-  std::ostringstream s;
-  s << std::setprecision(17) << v;
-  return s.str();
-}
+std::string num(double v) { return yaml::shortNumber(v); }
 
 /// Fixed-point text with at most `decimals` decimals, trailing zeros removed.
 std::string fixed(double v, int decimals) {

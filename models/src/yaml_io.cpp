@@ -5,8 +5,9 @@
 #include <filesystem>
 #include <fstream>
 #include <iomanip>
-#include <linework/models/pose.hpp>
 #include <sstream>
+
+#include <linework/models/pose.hpp>
 
 namespace linework::models::yaml {
 
@@ -55,7 +56,8 @@ void rejectUnknownKeys(const Document& doc, const YAML::Node& map,
     if (std::find(known.begin(), known.end(), key) == known.end()) {
       std::string list;
       for (const auto& k : known) list += (list.empty() ? "" : ", ") + k;
-      fail(doc, kv.first, "unknown key '" + key + "' in " + what + " (expected one of: " + list + ")");
+      fail(doc, kv.first,
+           "unknown key '" + key + "' in " + what + " (expected one of: " + list + ")");
     }
   }
 }
@@ -126,8 +128,9 @@ Eigen::Isometry3d asPose(const Document& doc, const YAML::Node& node, const std:
     const auto q = asDoubles(doc, node["quat_wxyz"], 4, what + ".quat_wxyz");
     const Eigen::Quaterniond quat(q[0], q[1], q[2], q[3]);
     if (std::abs(quat.norm() - 1.0) > 1e-3) {
-      fail(doc, node["quat_wxyz"], what + ".quat_wxyz must be a unit quaternion (norm " +
-                                       std::to_string(quat.norm()) + ")");
+      fail(
+          doc, node["quat_wxyz"],
+          what + ".quat_wxyz must be a unit quaternion (norm " + std::to_string(quat.norm()) + ")");
     }
     return fromQuaternion(t, quat);
   }
@@ -136,10 +139,8 @@ Eigen::Isometry3d asPose(const Document& doc, const YAML::Node& node, const std:
   return fromRpy(t, rpy);
 }
 
-namespace {
-// Shortest decimal text that reads back to within 1e-12 of v: person-friendly
-// ("0.3" rather than "0.29999999999999999") and exact enough for the DBs.
 std::string shortNumber(double v) {
+  if (!std::isfinite(v)) return std::isnan(v) ? "nan" : (v > 0 ? "inf" : "-inf");
   if (std::abs(v) < 1e-13) return "0";
   for (int digits = 6; digits <= 17; ++digits) {
     std::ostringstream s;
@@ -150,7 +151,6 @@ std::string shortNumber(double v) {
   s << std::setprecision(17) << v;
   return s.str();
 }
-}  // namespace
 
 void emitPose(YAML::Emitter& out, const Eigen::Isometry3d& T) {
   const Eigen::Vector3d t = T.translation();

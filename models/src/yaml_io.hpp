@@ -5,9 +5,10 @@
 #include <yaml-cpp/yaml.h>
 
 #include <Eigen/Geometry>
-#include <linework/models/errors.hpp>
 #include <string>
 #include <vector>
+
+#include <linework/models/errors.hpp>
 
 namespace linework::models::yaml {
 
@@ -46,6 +47,10 @@ Eigen::Vector3d asVector3(const Document& doc, const YAML::Node& node, const std
 /// (degrees, fixed axes X then Y then Z, R = Rz*Ry*Rx) or `quat_wxyz: [w, x, y, z]`.
 /// A missing `xyz` means zero translation; a missing rotation means identity.
 Eigen::Isometry3d asPose(const Document& doc, const YAML::Node& node, const std::string& what);
+
+/// Shortest decimal text that reads back within 1e-12 (relative, for |v| > 1) of v:
+/// "0.3" rather than "0.29999999999999999", exact enough for the DB files.
+std::string shortNumber(double v);
 
 /// Writes a pose in the form asPose reads, as a flow map on one line:
 /// {xyz: [..], rpy_deg: [..]} with enough digits to round-trip to 1e-12.

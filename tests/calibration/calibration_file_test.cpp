@@ -13,6 +13,7 @@
 #include <limits>
 #include <sstream>
 #include <string>
+#include <support/files.hpp>
 #include <support/property.hpp>
 
 #include <linework/calibration/calibration_file.hpp>
@@ -81,14 +82,9 @@ class CalibrationFile : public ::testing::Test {
 
   std::string file(const std::string& name) const { return (dir_ / name).string(); }
 
-  static std::string readText(const std::string& path) {
-    std::ifstream in(path);
-    std::stringstream s;
-    s << in.rdbuf();
-    return s.str();
-  }
+  static std::string readText(const std::string& path) { return linework::testing::readText(path); }
   static void writeText(const std::string& path, const std::string& text) {
-    std::ofstream(path) << text;
+    linework::testing::writeText(path, text);
   }
 
   /// A valid file of the nominal rig, as text.

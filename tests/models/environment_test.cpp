@@ -17,6 +17,7 @@
 #include <linework/models/errors.hpp>
 #include <linework/models/mesh.hpp>
 
+#include "support/files.hpp"
 #include "support/property.hpp"
 
 namespace lm = linework::models;
@@ -26,27 +27,9 @@ namespace {
 
 const std::string kScene = "models/scenes/pole_crossarm/environment.yaml";
 
-fs::path tempDir() {
-  const auto* info = ::testing::UnitTest::GetInstance()->current_test_info();
-  const fs::path dir = fs::temp_directory_path() /
-                       ("linework_environment_test_" + std::to_string(::getpid())) /
-                       (std::string(info->test_suite_name()) + "." + info->name());
-  fs::remove_all(dir);
-  fs::create_directories(dir);
-  return dir;
-}
-
-void writeText(const fs::path& path, const std::string& text) {
-  std::ofstream out(path);
-  out << text;
-}
-
-std::string readText(const fs::path& path) {
-  std::ifstream in(path);
-  std::ostringstream s;
-  s << in.rdbuf();
-  return s.str();
-}
+fs::path tempDir() { return linework::testing::testTempDir(); }
+using linework::testing::readText;
+using linework::testing::writeText;
 
 // Pose by hand from the DB's convention: R = Rz(yaw) Ry(pitch) Rx(roll), degrees.
 Eigen::Isometry3d byHand(double x, double y, double z, double roll_deg = 0, double pitch_deg = 0,

@@ -7,6 +7,7 @@
 #include <fstream>
 #include <sstream>
 #include <string>
+#include <support/files.hpp>
 
 #include <linework/models/environment.hpp>
 #include <linework/models/errors.hpp>
@@ -18,27 +19,9 @@ namespace fs = std::filesystem;
 namespace {
 
 // A fresh folder per test under the system temp folder.
-fs::path tempDir() {
-  const auto* info = ::testing::UnitTest::GetInstance()->current_test_info();
-  const fs::path dir = fs::temp_directory_path() /
-                       ("linework_mesh_test_" + std::to_string(::getpid())) /
-                       (std::string(info->test_suite_name()) + "." + info->name());
-  fs::remove_all(dir);
-  fs::create_directories(dir);
-  return dir;
-}
-
-void writeText(const fs::path& path, const std::string& text) {
-  std::ofstream out(path);
-  out << text;
-}
-
-std::string readText(const fs::path& path) {
-  std::ifstream in(path);
-  std::ostringstream s;
-  s << in.rdbuf();
-  return s.str();
-}
+fs::path tempDir() { return linework::testing::testTempDir(); }
+using linework::testing::readText;
+using linework::testing::writeText;
 
 // Area of the regular n-gon inscribed in a circle of radius r.
 double polygonArea(int n, double r) { return 0.5 * n * r * r * std::sin(2.0 * M_PI / n); }
