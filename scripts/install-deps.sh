@@ -14,6 +14,10 @@ packages=(
   libeigen3-dev libyaml-cpp-dev liborocos-kdl-dev libassimp-dev
   # calibration/: calibration files (OpenCV FileStorage), later calibration itself
   libopencv-dev
+  # sim/: MuJoCo physics, headless OpenGL through EGL (Mesa llvmpipe without a GPU),
+  # AprilTag bitmaps for calibration targets
+  libmujoco-dev libegl-dev libegl-mesa0 libgl1-mesa-dri libgl-dev libapriltag-dev
+  libqhull-dev  # mujocoConfig.cmake names /usr/include/libqhull_r
   # apps/ and logging
   libcli11-dev libspdlog-dev libfmt-dev nlohmann-json3-dev
 )

@@ -10,3 +10,9 @@ linework_add_test(agents_message_test SOURCES agents/message_test.cpp DEPS linew
 linework_add_test(apps_cli_test SOURCES apps/cli_test.cpp LABELS apps)
 target_compile_definitions(apps_cli_test PRIVATE LINEWORK_EXE="$<TARGET_FILE:linework>")
 add_dependencies(apps_cli_test linework)
+linework_add_test(sim_world_test SOURCES sim/world_test.cpp DEPS linework::sim LABELS sim)
+linework_add_test(sim_render_test SOURCES sim/render_test.cpp DEPS linework::sim LABELS sim)
+linework_add_test(sim_perturbation_test SOURCES sim/perturbation_test.cpp DEPS linework::sim LABELS sim)
+linework_add_test(sim_targets_test SOURCES sim/targets_test.cpp DEPS linework::sim LABELS sim)
+linework_add_test(datasets_dataset_test SOURCES datasets/dataset_test.cpp DEPS linework::datasets
+                  LABELS datasets)

@@ -29,4 +29,18 @@ struct InspectArgs {
 /// where the target feature is relative to the tool and in each camera image.
 int inspect(const InspectArgs& args);
 
+struct RenderArgs {
+  std::string robot_file;
+  std::string scene_file;
+  std::string view;     ///< overview | left | right; empty: overview unless eye/look_at
+  std::string eye;      ///< "x,y,z", metres in the world frame (with look_at)
+  std::string look_at;  ///< "x,y,z", metres in the world frame (with eye)
+  int width_px = 0;     ///< 0: the view's default (1280, or the calibrated size)
+  int height_px = 0;    ///< 0: the view's default (960, or the calibrated size)
+  double fov_deg = 0;   ///< Vertical field of view of overview/free views; 0: 45 deg
+  std::string out;      ///< PNG file
+};
+/// `linework render`: the simulated robot and scene rendered from a view to a PNG.
+int render(const RenderArgs& args);
+
 }  // namespace linework::apps

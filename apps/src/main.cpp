@@ -50,6 +50,27 @@ int main(int argc, char** argv) {
   inspect->add_option("--feature", inspect_args.feature, "Feature to locate")
       ->capture_default_str();
 
+  apps::RenderArgs render_args;
+  render_args.robot_file = apps::dataFile(kDefaultRobot);
+  render_args.scene_file = apps::dataFile(kDefaultScene);
+  CLI::App* render = app.add_subcommand(
+      "render", "Render the simulated robot and scene from a virtual viewpoint into a PNG");
+  render->add_option("--robot", render_args.robot_file, "Robot DB")->capture_default_str();
+  render->add_option("--scene", render_args.scene_file, "Environment DB")->capture_default_str();
+  render->add_option("--view", render_args.view,
+                     "Named view: overview (default; arm, pole and crossarm), left, right "
+                     "(the stereo cameras, with their calibration)");
+  render->add_option("--eye", render_args.eye, "Free view: eye position x,y,z (world, m)");
+  render->add_option("--look-at", render_args.look_at,
+                     "Free view: point looked at x,y,z (world, m)");
+  render->add_option("--width", render_args.width_px, "Image width, px")
+      ->check(CLI::Range(1, 8192));
+  render->add_option("--height", render_args.height_px, "Image height, px")
+      ->check(CLI::Range(1, 8192));
+  render->add_option("--fov", render_args.fov_deg,
+                     "Vertical field of view of overview and free views, degrees (default 45)");
+  render->add_option("--out", render_args.out, "PNG file to write")->required();
+
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
@@ -61,6 +82,7 @@ int main(int argc, char** argv) {
     if (show->parsed()) return apps::modelsShow(show_file);
     if (import->parsed()) return apps::modelsImport(import_args);
     if (inspect->parsed()) return apps::inspect(inspect_args);
+    if (render->parsed()) return apps::render(render_args);
   } catch (const linework::models::ParseError& e) {
     std::cerr << e.what() << "\n";
     return 2;

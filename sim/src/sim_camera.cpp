@@ -1,0 +1,360 @@
+// Simulated stereo camera: ideal render -> true lens distortion (cv::remap) -> noise ->
+// 8 bits. The maps, the noise model and the latency rule are documented in
+// sim_camera.hpp.
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <opencv2/core.hpp>
+#include <opencv2/imgproc.hpp>
+#include <optional>
+#include <random>
+#include <stdexcept>
+#include <utility>
+#include <vector>
+
+#include <linework/models/pose.hpp>
+#include <linework/sim/sim_camera.hpp>
+
+namespace linework::sim {
+
+std::string SimStereoCameraOptions::validate() const {
+  if (!std::isfinite(pixel_noise_sigma) || pixel_noise_sigma < 0 || pixel_noise_sigma > 50) {
+    return "SimStereoCameraOptions: pixel_noise_sigma must be in [0, 50] grey levels, got " +
+           std::to_string(pixel_noise_sigma);
+  }
+  if (latency_frames < 0 || latency_frames > 1000) {
+    return "SimStereoCameraOptions: latency_frames must be in [0, 1000], got " +
+           std::to_string(latency_frames);
+  }
+  return {};
+}
+
+namespace {
+
+constexpr int kNoiseTableBits = 16;
+constexpr int kNoiseTableSize = 1 << kNoiseTableBits;
+
+/// Phi^-1(p) for p in (0, 1): Acklam's rational approximation (relative error
+/// < 1.2e-9) refined by one Halley step on erfc, which brings it to double precision.
+double inverseNormalCdf(double p) {
+  static constexpr double a[] = {-3.969683028665376e+01, 2.209460984245205e+02,
+                                 -2.759285104469687e+02, 1.383577518672690e+02,
+                                 -3.066479806614716e+01, 2.506628277459239e+00};
+  static constexpr double b[] = {-5.447609879822406e+01, 1.615858368580409e+02,
+                                 -1.556989798598866e+02, 6.680131188771972e+01,
+                                 -1.328068155288572e+01};
+  static constexpr double c[] = {-7.784894002430293e-03, -3.223964580411365e-01,
+                                 -2.400758277161838e+00, -2.549732539343734e+00,
+                                 4.374664141464968e+00,  2.938163982698783e+00};
+  static constexpr double d[] = {7.784695709041462e-03, 3.224671290700398e-01,
+                                 2.445134137142996e+00, 3.754408661907416e+00};
+  constexpr double p_low = 0.02425;
+  double x;
+  if (p < p_low) {
+    const double q = std::sqrt(-2 * std::log(p));
+    x = (((((c[0] * q + c[1]) * q + c[2]) * q + c[3]) * q + c[4]) * q + c[5]) /
+        ((((d[0] * q + d[1]) * q + d[2]) * q + d[3]) * q + 1);
+  } else if (p <= 1 - p_low) {
+    const double q = p - 0.5;
+    const double r = q * q;
+    x = (((((a[0] * r + a[1]) * r + a[2]) * r + a[3]) * r + a[4]) * r + a[5]) * q /
+        (((((b[0] * r + b[1]) * r + b[2]) * r + b[3]) * r + b[4]) * r + 1);
+  } else {
+    const double q = std::sqrt(-2 * std::log(1 - p));
+    x = -(((((c[0] * q + c[1]) * q + c[2]) * q + c[3]) * q + c[4]) * q + c[5]) /
+        ((((d[0] * q + d[1]) * q + d[2]) * q + d[3]) * q + 1);
+  }
+  const double e = 0.5 * std::erfc(-x / std::sqrt(2.0)) - p;
+  const double u = e * std::sqrt(2 * M_PI) * std::exp(x * x / 2);
+  return x - u / (1 + x * u / 2);
+}
+
+/// sigma * z_i, z_i the unit-variance midpoint quantiles (sim_camera.hpp). Antisymmetric
+/// by construction, so the noise has exactly zero mean.
+std::vector<float> makeNoiseTable(double sigma) {
+  std::vector<double> z(kNoiseTableSize);
+  for (int i = 0; i < kNoiseTableSize / 2; ++i) {
+    z[i] = inverseNormalCdf((i + 0.5) / kNoiseTableSize);
+    z[kNoiseTableSize - 1 - i] = -z[i];
+  }
+  double sum_sq = 0;
+  for (double zi : z) sum_sq += zi * zi;
+  const double scale = sigma / std::sqrt(sum_sq / kNoiseTableSize);
+  std::vector<float> table(kNoiseTableSize);
+  for (int i = 0; i < kNoiseTableSize; ++i) table[i] = static_cast<float>(scale * z[i]);
+  return table;
+}
+
+/// Adds table noise to every byte and rounds to [0, 255]. Four samples per 64-bit draw.
+void addNoise(std::vector<std::uint8_t>& data, std::mt19937_64& rng,
+              const std::vector<float>& table) {
+  const size_t n = data.size();
+  std::uint8_t* p = data.data();
+  const float* t = table.data();
+  size_t i = 0;
+  while (i < n) {
+    std::uint64_t r = rng();
+    for (int k = 0; k < 4 && i < n; ++k, ++i, r >>= kNoiseTableBits) {
+      // floor(x + 0.5) through truncation of a positive number; |noise| < 256.
+      const int q = static_cast<int>(p[i] + t[r & (kNoiseTableSize - 1)] + 256.5f) - 256;
+      p[i] = static_cast<std::uint8_t>(std::clamp(q, 0, 255));
+    }
+  }
+}
+
+void checkRigid(const Eigen::Isometry3d& T, const std::string& what) {
+  if (!T.matrix().allFinite() || !models::isRotation(T.linear(), 1e-6)) {
+    throw std::invalid_argument("SimStereoCamera: " + what + " is not a finite rigid transform");
+  }
+}
+
+/// One camera's path from the ideal render to the output image.
+struct CameraPipeline {
+  models::PinholeCamera true_camera;
+  bool distorted = false;
+  // Distorted: the square-pixel ideal render and the maps from output to it.
+  std::optional<models::PinholeCamera> render_camera;
+  cv::Mat map_linear_xy;    // CV_16SC2: integer part of the bilinear map (OpenCV fixed point)
+  cv::Mat map_linear_frac;  // CV_16UC1: its 1/32 px fraction index
+  cv::Mat map_nearest;      // CV_16SC2: the nearest-neighbour map for depth
+  cv::Mat valid;            // CV_8UC1: 255 valid, 0 not
+  int invalid_count = 0;
+  models::Image ideal;  // reused buffers
+  models::DepthImage ideal_depth;
+
+  explicit CameraPipeline(const models::PinholeCamera& camera) : true_camera(camera) {}
+};
+
+/// Builds the map of sim_camera.hpp for one camera; `max_w`, `max_h` bound the render.
+void buildDistortionMap(CameraPipeline& pipe, int max_w, int max_h, const char* name) {
+  const models::PinholeCamera& cam = pipe.true_camera;
+  const int w = cam.width();
+  const int h = cam.height();
+  const double f_r = std::max(cam.fx(), cam.fy());
+  cv::Mat map_x(h, w, CV_32FC1);
+  cv::Mat map_y(h, w, CV_32FC1);
+  pipe.valid = cv::Mat(h, w, CV_8UC1);
+  // First pass: undistorted normalized points scaled by f_r (render pixels without the
+  // principal point), and their bounding box.
+  std::vector<double> xr(static_cast<size_t>(w) * h), yr(static_cast<size_t>(w) * h);
+  double min_x = 1e300, max_x = -1e300, min_y = 1e300, max_y = -1e300;
+  pipe.invalid_count = 0;
+  for (int v = 0; v < h; ++v) {
+    for (int u = 0; u < w; ++u) {
+      const models::Undistorted und = cam.undistort(Eigen::Vector2d(u, v));
+      const size_t i = static_cast<size_t>(v) * w + u;
+      if (!und.summary.converged() || !und.normalized.allFinite()) {
+        pipe.valid.at<std::uint8_t>(v, u) = 0;
+        ++pipe.invalid_count;
+        xr[i] = yr[i] = std::nan("");
+        continue;
+      }
+      pipe.valid.at<std::uint8_t>(v, u) = 255;
+      xr[i] = f_r * und.normalized.x();
+      yr[i] = f_r * und.normalized.y();
+      min_x = std::min(min_x, xr[i]);
+      max_x = std::max(max_x, xr[i]);
+      min_y = std::min(min_y, yr[i]);
+      max_y = std::max(max_y, yr[i]);
+    }
+  }
+  if (pipe.invalid_count == w * h) {
+    throw std::invalid_argument(std::string("SimStereoCamera: no pixel of the ") + name +
+                                " camera can be undistorted (distortion not invertible)");
+  }
+  // Principal point and size of the ideal render: every sample at least 1 px inside,
+  // both bilinear taps inside.
+  const double cx_r = std::ceil(-min_x) + 1.0;
+  const double cy_r = std::ceil(-min_y) + 1.0;
+  const int w_r = static_cast<int>(std::ceil(max_x + cx_r)) + 2;
+  const int h_r = static_cast<int>(std::ceil(max_y + cy_r)) + 2;
+  if (w_r > max_w || h_r > max_h) {
+    throw std::invalid_argument(
+        std::string("SimStereoCamera: the ") + name +
+        " camera's distortion needs an ideal render of " + std::to_string(w_r) + " x " +
+        std::to_string(h_r) + " px, larger than the renderer's " + std::to_string(max_w) + " x " +
+        std::to_string(max_h) + " px buffer (raise RendererOptions::max_width_px/max_height_px)");
+  }
+  pipe.render_camera.emplace(w_r, h_r, f_r, f_r, cx_r, cy_r);
+  for (int v = 0; v < h; ++v) {
+    for (int u = 0; u < w; ++u) {
+      const size_t i = static_cast<size_t>(v) * w + u;
+      const bool ok = pipe.valid.at<std::uint8_t>(v, u) != 0;
+      // Invalid pixels sample far outside: BORDER_CONSTANT makes them 0.
+      map_x.at<float>(v, u) = ok ? static_cast<float>(xr[i] + cx_r) : -10.0f;
+      map_y.at<float>(v, u) = ok ? static_cast<float>(yr[i] + cy_r) : -10.0f;
+    }
+  }
+  cv::convertMaps(map_x, map_y, pipe.map_linear_xy, pipe.map_linear_frac, CV_16SC2, false);
+  cv::Mat unused;
+  cv::convertMaps(map_x, map_y, pipe.map_nearest, unused, CV_16SC2, true);
+  pipe.distorted = true;
+}
+
+}  // namespace
+
+struct SimStereoCamera::Impl {
+  World& world;
+  Renderer& renderer;
+  SimStereoCameraSetup setup;
+  SimStereoCameraOptions options;
+  std::array<CameraPipeline, 2> pipes;
+  std::vector<float> noise_table;
+  std::mt19937_64 rng;
+  std::vector<models::StereoFrame> ring;  // latency_frames + 1 slots
+  std::int64_t renders = 0;
+  std::string last_error;
+
+  Impl(World& w, Renderer& r, SimStereoCameraSetup s, const SimStereoCameraOptions& o)
+      : world(w),
+        renderer(r),
+        setup(std::move(s)),
+        options(o),
+        pipes{CameraPipeline(setup.true_rig.left), CameraPipeline(setup.true_rig.right)},
+        rng(o.seed) {}
+
+  models::DeviceStatus renderCamera(int index, const Eigen::Isometry3d& T_world_cam,
+                                    models::Image& out, models::DepthImage* depth);
+};
+
+SimStereoCamera::SimStereoCamera(World& world, Renderer& renderer, SimStereoCameraSetup setup,
+                                 const SimStereoCameraOptions& options) {
+  if (const std::string why = options.validate(); !why.empty()) throw std::invalid_argument(why);
+  const auto same_size = [](const models::PinholeCamera& a, const models::PinholeCamera& b) {
+    return a.width() == b.width() && a.height() == b.height();
+  };
+  if (!same_size(setup.believed_rig.left, setup.true_rig.left) ||
+      !same_size(setup.believed_rig.right, setup.true_rig.right)) {
+    throw std::invalid_argument(
+        "SimStereoCamera: the believed and the true rig must have the same image sizes");
+  }
+  checkRigid(setup.true_rig.T_left_right, "true_rig.T_left_right");
+  checkRigid(setup.T_frame_left_true, "T_frame_left_true (mount error)");
+  try {
+    (void)world.trueWorldPose(setup.left_frame);
+  } catch (const std::out_of_range&) {
+    throw std::invalid_argument("SimStereoCamera: the world has no frame named '" +
+                                setup.left_frame + "' for the left camera");
+  }
+  impl_ = std::make_unique<Impl>(world, renderer, std::move(setup), options);
+  const char* names[] = {"left", "right"};
+  for (int i = 0; i < 2; ++i) {
+    CameraPipeline& pipe = impl_->pipes[i];
+    if (!pipe.true_camera.distortion().isZero()) {
+      buildDistortionMap(pipe, renderer.maxWidth(), renderer.maxHeight(), names[i]);
+    } else {
+      pipe.valid =
+          cv::Mat(pipe.true_camera.height(), pipe.true_camera.width(), CV_8UC1, cv::Scalar(255));
+    }
+  }
+  if (options.pixel_noise_sigma > 0) impl_->noise_table = makeNoiseTable(options.pixel_noise_sigma);
+  impl_->ring.resize(static_cast<size_t>(options.latency_frames) + 1);
+}
+
+SimStereoCamera::~SimStereoCamera() = default;
+
+const models::StereoRig& SimStereoCamera::rig() const { return impl_->setup.believed_rig; }
+const models::StereoRig& SimStereoCamera::trueRig() const { return impl_->setup.true_rig; }
+std::string SimStereoCamera::lastError() const { return impl_->last_error; }
+
+Eigen::Isometry3d SimStereoCamera::trueWorldPoseLeft() const {
+  return impl_->world.trueWorldPose(impl_->setup.left_frame) * impl_->setup.T_frame_left_true;
+}
+
+int SimStereoCamera::invalidPixelCount(int camera_index) const {
+  return impl_->pipes.at(camera_index == 0 ? 0 : 1).invalid_count;
+}
+
+models::Image SimStereoCamera::validMask(int camera_index) const {
+  const cv::Mat& valid = impl_->pipes.at(camera_index == 0 ? 0 : 1).valid;
+  models::Image mask;
+  mask.width = valid.cols;
+  mask.height = valid.rows;
+  mask.channels = 1;
+  mask.data.assign(valid.datastart, valid.dataend);
+  return mask;
+}
+
+models::DeviceStatus SimStereoCamera::Impl::renderCamera(int index,
+                                                         const Eigen::Isometry3d& T_world_cam,
+                                                         models::Image& out,
+                                                         models::DepthImage* depth) {
+  CameraPipeline& pipe = pipes[index];
+  if (!pipe.distorted) {
+    const RenderStatus status =
+        renderer.renderPinhole(world, pipe.true_camera, T_world_cam, out, depth);
+    if (status != RenderStatus::kOk) {
+      last_error = "SimStereoCamera: render failed: " + renderer.lastError();
+      return models::DeviceStatus::kFault;
+    }
+  } else {
+    const RenderStatus status = renderer.renderPinhole(
+        world, *pipe.render_camera, T_world_cam, pipe.ideal, depth ? &pipe.ideal_depth : nullptr);
+    if (status != RenderStatus::kOk) {
+      last_error = "SimStereoCamera: render failed: " + renderer.lastError();
+      return models::DeviceStatus::kFault;
+    }
+    const int w = pipe.true_camera.width();
+    const int h = pipe.true_camera.height();
+    out.data.resize(static_cast<size_t>(w) * h * 3);
+    const cv::Mat ideal(pipe.ideal.height, pipe.ideal.width, CV_8UC3, pipe.ideal.data.data());
+    cv::Mat distorted(h, w, CV_8UC3, out.data.data());
+    cv::remap(ideal, distorted, pipe.map_linear_xy, pipe.map_linear_frac, cv::INTER_LINEAR,
+              cv::BORDER_CONSTANT, cv::Scalar::all(0));
+    out.width = w;
+    out.height = h;
+    out.channels = 3;
+    out.stamp_s = pipe.ideal.stamp_s;
+    if (depth) {
+      depth->depth_m.resize(static_cast<size_t>(w) * h);
+      const cv::Mat ideal_depth(pipe.ideal_depth.height, pipe.ideal_depth.width, CV_32FC1,
+                                pipe.ideal_depth.depth_m.data());
+      cv::Mat distorted_depth(h, w, CV_32FC1, depth->depth_m.data());
+      cv::remap(ideal_depth, distorted_depth, pipe.map_nearest, cv::Mat(), cv::INTER_NEAREST,
+                cv::BORDER_CONSTANT, cv::Scalar::all(0));
+      depth->width = w;
+      depth->height = h;
+      depth->stamp_s = pipe.ideal_depth.stamp_s;
+    }
+  }
+  if (!noise_table.empty()) addNoise(out.data, rng, noise_table);
+  return models::DeviceStatus::kOk;
+}
+
+models::DeviceStatus SimStereoCamera::grab(models::StereoFrame& frame) {
+  Impl& im = *impl_;
+  try {
+    const Eigen::Isometry3d T_world_left =
+        im.world.trueWorldPose(im.setup.left_frame) * im.setup.T_frame_left_true;
+    const Eigen::Isometry3d T_world_right = T_world_left * im.setup.true_rig.T_left_right;
+    const size_t slots = im.ring.size();
+    models::StereoFrame& slot = im.ring[static_cast<size_t>(im.renders % slots)];
+    models::DeviceStatus status =
+        im.renderCamera(0, T_world_left, slot.left, im.options.depth ? &slot.depth_left : nullptr);
+    if (status == models::DeviceStatus::kOk)
+      status = im.renderCamera(1, T_world_right, slot.right, nullptr);
+    if (status != models::DeviceStatus::kOk) return status;
+    if (!im.options.depth) {
+      slot.depth_left.depth_m.clear();
+      slot.depth_left.width = slot.depth_left.height = 0;
+      slot.depth_left.stamp_s = 0;
+    }
+    slot.index = im.renders;
+    slot.stamp_s = slot.left.stamp_s;
+    ++im.renders;
+    if (im.renders <= im.options.latency_frames) return models::DeviceStatus::kNoData;
+    // The frame rendered latency_frames grabs ago; its slot is the next one written, so
+    // handing its buffers to the caller (swap) is safe and allocation-free.
+    std::swap(frame, im.ring[static_cast<size_t>((im.renders - 1 - im.options.latency_frames) %
+                                                 static_cast<std::int64_t>(slots))]);
+    return models::DeviceStatus::kOk;
+  } catch (const std::exception& e) {
+    im.last_error = std::string("SimStereoCamera: ") + e.what();
+    return models::DeviceStatus::kFault;
+  } catch (...) {
+    im.last_error = "SimStereoCamera: unknown error while grabbing";
+    return models::DeviceStatus::kFault;
+  }
+}
+
+}  // namespace linework::sim
