@@ -7,7 +7,6 @@
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
-#include <functional>
 #include <mutex>
 #include <set>
 #include <sstream>
@@ -615,7 +614,7 @@ class MjcfWriter {
       custom_ << "    <text name=\"linework:bolt\"" << attr("data", h.link + " " + h.tip_frame)
               << "/>\n";
     }
-    if (robot_.platform.root_link.empty() == false && !robot_.platform.joints.empty()) {
+    if (!robot_.platform.root_link.empty() && !robot_.platform.joints.empty()) {
       // Ground: a visual plane at the vehicle's feet (the root link stands on the ground).
       ground_ = "    <geom name=\"ground\" type=\"plane\" size=\"60 60 0.1\"" +
                 poseAttrs(T_world_root) +

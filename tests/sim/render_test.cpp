@@ -523,6 +523,28 @@ TEST(SimStereoCamera, LatencyOfOneFrameReturnsThePreviousFrame) {
   }
 }
 
+TEST(Renderer, BufferGrowsWithoutChangingTheImage) {
+  // The offscreen buffer starts at 640 x 480 and is remade larger on demand; an image
+  // must not depend on the buffer it was drawn in.
+  const Eigen::Isometry3d T_world_cam = testCameraPose();
+  World world = World::fromMjcf(greyPlaneScene(T_world_cam));
+  Renderer renderer(world, testOptions());
+  const PinholeCamera small(320, 240, 300.0, 300.0, 160.2, 119.7);
+  const PinholeCamera large(1200, 900, 1100.0, 1100.0, 599.5, 449.5);
+  lw::models::Image before, big, after;
+  ASSERT_EQ(renderer.renderPinhole(world, small, T_world_cam, before), RenderStatus::kOk);
+  ASSERT_EQ(renderer.renderPinhole(world, large, T_world_cam, big), RenderStatus::kOk)
+      << renderer.lastError();
+  ASSERT_EQ(big.width, 1200);
+  ASSERT_EQ(renderer.renderPinhole(world, small, T_world_cam, after), RenderStatus::kOk);
+  EXPECT_EQ(before.data, after.data);
+  // Beyond the options' maximum (1280 x 1024): refused, not drawn.
+  EXPECT_EQ(renderer.renderPinhole(world, PinholeCamera(1400, 900, 1100, 1100, 699.5, 449.5),
+                                   T_world_cam, big),
+            RenderStatus::kInvalidInput);
+  EXPECT_EQ(renderer.maxWidth(), 1280);
+}
+
 TEST(Renderer, ViewAndInvalidInput) {
   const Eigen::Isometry3d T_world_cam = testCameraPose();
   World world = World::fromMjcf(greyPlaneScene(T_world_cam));

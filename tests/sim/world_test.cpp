@@ -375,6 +375,16 @@ TEST(Insertion, ChamferOnTheRimPushesTowardsTheAxis) {
   EXPECT_GT(ratio, 0.5);
   EXPECT_LT(ratio, 1.9);
   EXPECT_LT(std::abs(f_hole.x()), 0.05 * std::abs(f_hole.z()));  // symmetric about the offset
+  // The wrist F/T sensor sees the same contact: at rest the tool is in equilibrium, so
+  // what it applies to the sensor is its weight plus the contact force (hardware.hpp:
+  // a push back towards the arm adds a force pointing from the tool to the arm).
+  models::Wrench ft;
+  ASSERT_EQ(w.forceTorque().read(ft), models::DeviceStatus::kOk);
+  const Eigen::Matrix3d R_world_sensor = w.trueWorldPose("ft_frame").linear();
+  const Eigen::Vector3d expected =
+      R_world_sensor.transpose() * (f.force_N + 1.333 * Eigen::Vector3d(0, 0, -kG));
+  EXPECT_LE((ft.force_N - expected).norm(), 0.01 * f.force_N.norm())
+      << ft.force_N.transpose() << " vs " << expected.transpose();
   // The stiff y servo still yields to the lateral push (~0.5 mm at ~100 N): the bolt
   // stops where the chamfer meets the rim at its actual offset y, depth = (r_hole - y) -
   // r_tip_face, within the contact penetration (0.1 mm).
