@@ -10,9 +10,11 @@ linework_add_module(sim
     src/sim_camera.cpp
     src/perturbation.cpp
     src/targets.cpp
+    src/synth.cpp
   PUBLIC_DEPS linework::models
-  PRIVATE_DEPS mujoco::mujoco OpenGL::EGL OpenGL::OpenGL yaml-cpp apriltag::apriltag
+  PRIVATE_DEPS linework::datasets mujoco::mujoco OpenGL::EGL OpenGL::OpenGL yaml-cpp apriltag::apriltag
                opencv_core opencv_imgproc opencv_imgcodecs opencv_calib3d)
 # The YAML helpers of models/src are private to models; sim reads its perturbation
 # spec with the same located-error helpers.
-target_include_directories(linework_sim PRIVATE ${PROJECT_SOURCE_DIR}/models/src)
+target_include_directories(linework_sim PRIVATE ${PROJECT_SOURCE_DIR}/models/src
+                                               ${PROJECT_SOURCE_DIR}/datasets/src)

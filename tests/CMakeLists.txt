@@ -16,3 +16,5 @@ linework_add_test(sim_perturbation_test SOURCES sim/perturbation_test.cpp DEPS l
 linework_add_test(sim_targets_test SOURCES sim/targets_test.cpp DEPS linework::sim LABELS sim)
 linework_add_test(datasets_dataset_test SOURCES datasets/dataset_test.cpp DEPS linework::datasets
                   LABELS datasets)
+linework_add_test(sim_synth_test SOURCES sim/synth_test.cpp DEPS linework::sim linework::datasets
+                  LABELS sim)

@@ -3,6 +3,7 @@
 // prints as "file:line: message" and turns into exit status 2.
 #pragma once
 
+#include <cstdint>
 #include <string>
 
 namespace linework::apps {
@@ -42,5 +43,24 @@ struct RenderArgs {
 };
 /// `linework render`: the simulated robot and scene rendered from a view to a PNG.
 int render(const RenderArgs& args);
+
+struct SynthArgs {
+  std::string robot_file;
+  std::string scene_file;
+  std::string trajectory_file;
+  std::string sweep;
+  std::string out_dir;
+  std::string perturbation_file;
+  double frame_rate_hz = 10.0;
+  double noise_dn = 1.0;
+  bool depth = false;
+  bool overwrite = false;
+  std::uint64_t seed = 1;
+};
+/// `linework dataset synth`: simulate, render and write a dataset with ground truth.
+int datasetSynth(const SynthArgs& args);
+
+/// `linework dataset show DIR`: validate a dataset and summarise it.
+int datasetShow(const std::string& dir, bool decode_images);
 
 }  // namespace linework::apps

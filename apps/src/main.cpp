@@ -71,6 +71,38 @@ int main(int argc, char** argv) {
                      "Vertical field of view of overview and free views, degrees (default 45)");
   render->add_option("--out", render_args.out, "PNG file to write")->required();
 
+  CLI::App* dataset = app.add_subcommand("dataset", "Datasets: synthesise, show");
+  dataset->require_subcommand(1);
+  apps::SynthArgs synth_args;
+  synth_args.robot_file = apps::dataFile(kDefaultRobot);
+  synth_args.scene_file = apps::dataFile(kDefaultScene);
+  CLI::App* synth = dataset->add_subcommand(
+      "synth", "Simulate a joint trajectory, render the stereo pair, write a dataset with truth");
+  synth->add_option("--robot", synth_args.robot_file, "Robot DB")->capture_default_str();
+  synth->add_option("--scene", synth_args.scene_file, "Environment DB")->capture_default_str();
+  synth->add_option("--trajectory", synth_args.trajectory_file,
+                    "CSV of waypoints: time_s,<joint>... (rad, m)");
+  synth->add_option("--sweep", synth_args.sweep, "Named sweep: default");
+  synth->add_option("--out", synth_args.out_dir, "Dataset folder to write")->required();
+  synth->add_option("--rate", synth_args.frame_rate_hz, "Frame rate, Hz")
+      ->check(CLI::PositiveNumber)
+      ->capture_default_str();
+  synth->add_option("--noise", synth_args.noise_dn, "Image noise sigma, grey levels")
+      ->check(CLI::NonNegativeNumber)
+      ->capture_default_str();
+  synth->add_option("--perturb", synth_args.perturbation_file,
+                    "Perturbation spec (truth differs from the model), e.g. "
+                    "sim/perturbations/default.yaml");
+  synth->add_option("--seed", synth_args.seed, "Seed of noise and perturbation draws")
+      ->capture_default_str();
+  synth->add_flag("--depth", synth_args.depth, "Also write left depth images");
+  synth->add_flag("--overwrite", synth_args.overwrite, "Replace a dataset in --out");
+  std::string dataset_dir;
+  bool decode_images = false;
+  CLI::App* dataset_show = dataset->add_subcommand("show", "Validate a dataset and summarise it");
+  dataset_show->add_option("DIR", dataset_dir, "Dataset folder")->required();
+  dataset_show->add_flag("--decode", decode_images, "Decode every image too");
+
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
@@ -83,6 +115,8 @@ int main(int argc, char** argv) {
     if (import->parsed()) return apps::modelsImport(import_args);
     if (inspect->parsed()) return apps::inspect(inspect_args);
     if (render->parsed()) return apps::render(render_args);
+    if (synth->parsed()) return apps::datasetSynth(synth_args);
+    if (dataset_show->parsed()) return apps::datasetShow(dataset_dir, decode_images);
   } catch (const linework::models::ParseError& e) {
     std::cerr << e.what() << "\n";
     return 2;

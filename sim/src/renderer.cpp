@@ -53,10 +53,12 @@ std::string RendererOptions::validate() const {
 
 namespace {
 
-// EGL displays are not reference counted: eglTerminate ends the display for every
-// context on it. Renderers share one display and terminate it with the last one.
+// One EGL display for the process, initialised on first use and never terminated:
+// eglTerminate is not reference counted (it would end the display under every other
+// Renderer's context), and it unloads Mesa's driver, which then leaks its internal
+// allocations (LeakSanitizer reports them in the sanitizer build). Left initialised, the
+// driver's memory stays reachable and is released with the process.
 std::mutex g_display_mutex;
-int g_display_users = 0;
 EGLDisplay g_display = EGL_NO_DISPLAY;
 
 std::string eglErrorText(const char* step) {
@@ -65,37 +67,27 @@ std::string eglErrorText(const char* step) {
   return buf;
 }
 
-EGLDisplay acquireDisplay() {
+EGLDisplay processDisplay() {
   std::lock_guard<std::mutex> lock(g_display_mutex);
-  if (g_display_users == 0) {
-    EGLDisplay display = EGL_NO_DISPLAY;
-    auto get_platform_display = reinterpret_cast<PFNEGLGETPLATFORMDISPLAYEXTPROC>(
-        eglGetProcAddress("eglGetPlatformDisplayEXT"));
-    if (get_platform_display) {
-      display = get_platform_display(EGL_PLATFORM_SURFACELESS_MESA, EGL_DEFAULT_DISPLAY, nullptr);
-    }
-    EGLint major = 0, minor = 0;
+  if (g_display != EGL_NO_DISPLAY) return g_display;
+  EGLDisplay display = EGL_NO_DISPLAY;
+  auto get_platform_display = reinterpret_cast<PFNEGLGETPLATFORMDISPLAYEXTPROC>(
+      eglGetProcAddress("eglGetPlatformDisplayEXT"));
+  if (get_platform_display) {
+    display = get_platform_display(EGL_PLATFORM_SURFACELESS_MESA, EGL_DEFAULT_DISPLAY, nullptr);
+  }
+  EGLint major = 0, minor = 0;
+  if (display == EGL_NO_DISPLAY || !eglInitialize(display, &major, &minor)) {
+    // Not Mesa (e.g. a vendor driver): the default display may still work headless.
+    display = eglGetDisplay(EGL_DEFAULT_DISPLAY);
     if (display == EGL_NO_DISPLAY || !eglInitialize(display, &major, &minor)) {
-      // Not Mesa (e.g. a vendor driver): the default display may still work headless.
-      display = eglGetDisplay(EGL_DEFAULT_DISPLAY);
-      if (display == EGL_NO_DISPLAY || !eglInitialize(display, &major, &minor)) {
-        throw std::runtime_error(
-            eglErrorText("eglInitialize of the EGL_PLATFORM_SURFACELESS_MESA display "
-                         "(is libegl-mesa0 installed?)"));
-      }
+      throw std::runtime_error(
+          eglErrorText("eglInitialize of the EGL_PLATFORM_SURFACELESS_MESA display "
+                       "(is libegl-mesa0 installed?)"));
     }
-    g_display = display;
   }
-  ++g_display_users;
+  g_display = display;
   return g_display;
-}
-
-void releaseDisplay() {
-  std::lock_guard<std::mutex> lock(g_display_mutex);
-  if (--g_display_users == 0 && g_display != EGL_NO_DISPLAY) {
-    eglTerminate(g_display);
-    g_display = EGL_NO_DISPLAY;
-  }
 }
 
 bool finite(const Eigen::Isometry3d& T) { return T.matrix().allFinite(); }
@@ -194,7 +186,7 @@ Renderer::Renderer(const World& world, const RendererOptions& options)
   if (!m) throw std::invalid_argument("Renderer: the world has no MuJoCo model");
   im.model = m;
 
-  im.display = acquireDisplay();
+  im.display = processDisplay();
   try {
     const EGLint config_attribs[] = {EGL_RED_SIZE,
                                      8,
@@ -260,7 +252,6 @@ Renderer::Renderer(const World& world, const RendererOptions& options)
       eglMakeCurrent(im.display, EGL_NO_SURFACE, EGL_NO_SURFACE, EGL_NO_CONTEXT);
       eglDestroyContext(im.display, im.egl_context);
     }
-    releaseDisplay();
     throw;
   }
 }
@@ -272,7 +263,6 @@ Renderer::~Renderer() {
   if (im.context_made) mjr_freeContext(&im.context);
   eglMakeCurrent(im.display, EGL_NO_SURFACE, EGL_NO_SURFACE, EGL_NO_CONTEXT);
   eglDestroyContext(im.display, im.egl_context);
-  releaseDisplay();
 }
 
 int Renderer::maxWidth() const { return impl_->options.max_width_px; }
