@@ -4,6 +4,7 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <future>
 #include <opencv2/core.hpp>
 #include <opencv2/imgproc.hpp>
 #include <optional>
@@ -69,9 +70,10 @@ double inverseNormalCdf(double p) {
   return x - u / (1 + x * u / 2);
 }
 
-/// sigma * z_i, z_i the unit-variance midpoint quantiles (sim_camera.hpp). Antisymmetric
-/// by construction, so the noise has exactly zero mean.
-std::vector<float> makeNoiseTable(double sigma) {
+/// round(sigma * z_i), z_i the unit-variance midpoint quantiles (sim_camera.hpp).
+/// Antisymmetric by construction, so the noise has zero mean. Rounding the noise alone is
+/// exact: for an integer pixel value p, floor(p + n + 0.5) = p + floor(n + 0.5).
+std::vector<std::int16_t> makeNoiseTable(double sigma) {
   std::vector<double> z(kNoiseTableSize);
   for (int i = 0; i < kNoiseTableSize / 2; ++i) {
     z[i] = inverseNormalCdf((i + 0.5) / kNoiseTableSize);
@@ -80,25 +82,40 @@ std::vector<float> makeNoiseTable(double sigma) {
   double sum_sq = 0;
   for (double zi : z) sum_sq += zi * zi;
   const double scale = sigma / std::sqrt(sum_sq / kNoiseTableSize);
-  std::vector<float> table(kNoiseTableSize);
-  for (int i = 0; i < kNoiseTableSize; ++i) table[i] = static_cast<float>(scale * z[i]);
+  std::vector<std::int16_t> table(kNoiseTableSize);
+  for (int i = 0; i < kNoiseTableSize; ++i) {
+    table[i] = static_cast<std::int16_t>(std::floor(scale * z[i] + 0.5));
+  }
   return table;
 }
 
-/// Adds table noise to every byte and rounds to [0, 255]. Four samples per 64-bit draw.
-void addNoise(std::vector<std::uint8_t>& data, std::mt19937_64& rng,
-              const std::vector<float>& table) {
-  const size_t n = data.size();
-  std::uint8_t* p = data.data();
-  const float* t = table.data();
+/// n rounded noise samples, four per 64-bit draw (low 16 bits first), in order.
+void drawNoiseSamples(std::vector<std::int16_t>& noise, size_t n, std::mt19937_64& rng,
+                      const std::vector<std::int16_t>& table) {
+  noise.resize(n);
+  std::int16_t* out = noise.data();
+  const std::int16_t* t = table.data();
   size_t i = 0;
-  while (i < n) {
+  for (; i + 4 <= n; i += 4) {
+    const std::uint64_t r = rng();
+    out[i] = t[r & 0xffff];
+    out[i + 1] = t[(r >> 16) & 0xffff];
+    out[i + 2] = t[(r >> 32) & 0xffff];
+    out[i + 3] = t[r >> 48];
+  }
+  if (i < n) {
     std::uint64_t r = rng();
-    for (int k = 0; k < 4 && i < n; ++k, ++i, r >>= kNoiseTableBits) {
-      // floor(x + 0.5) through truncation of a positive number; |noise| < 256.
-      const int q = static_cast<int>(p[i] + t[r & (kNoiseTableSize - 1)] + 256.5f) - 256;
-      p[i] = static_cast<std::uint8_t>(std::clamp(q, 0, 255));
-    }
+    for (; i < n; ++i, r >>= kNoiseTableBits) out[i] = t[r & 0xffff];
+  }
+}
+
+/// data[i] = clamp(data[i] + noise[i], 0, 255).
+void applyNoise(std::vector<std::uint8_t>& data, const std::vector<std::int16_t>& noise) {
+  const size_t n = std::min(data.size(), noise.size());
+  std::uint8_t* p = data.data();
+  const std::int16_t* q = noise.data();
+  for (size_t i = 0; i < n; ++i) {
+    p[i] = static_cast<std::uint8_t>(std::clamp(p[i] + q[i], 0, 255));
   }
 }
 
@@ -199,7 +216,8 @@ struct SimStereoCamera::Impl {
   SimStereoCameraSetup setup;
   SimStereoCameraOptions options;
   std::array<CameraPipeline, 2> pipes;
-  std::vector<float> noise_table;
+  std::vector<std::int16_t> noise_table;           // empty: no noise
+  std::array<std::vector<std::int16_t>, 2> noise;  // each camera's next samples
   std::mt19937_64 rng;
   std::vector<models::StereoFrame> ring;  // latency_frames + 1 slots
   std::int64_t renders = 0;
@@ -213,8 +231,15 @@ struct SimStereoCamera::Impl {
         pipes{CameraPipeline(setup.true_rig.left), CameraPipeline(setup.true_rig.right)},
         rng(o.seed) {}
 
-  models::DeviceStatus renderCamera(int index, const Eigen::Isometry3d& T_world_cam,
-                                    models::Image& out, models::DepthImage* depth);
+  /// The ideal render of camera `index` (into `out` directly when there is no
+  /// distortion, else into the pipeline's ideal image). Main thread only (OpenGL).
+  models::DeviceStatus renderIdeal(int index, const Eigen::Isometry3d& T_world_cam,
+                                   models::Image& out, models::DepthImage* depth);
+  /// Draws camera `index`'s noise for its next image from the generator (in order).
+  void drawNoise(int index);
+  /// Distortion remap and noise of camera `index`; touches only that camera's buffers,
+  /// so it may run beside the other camera's renderIdeal.
+  void postProcess(int index, models::Image& out, models::DepthImage* depth);
 };
 
 SimStereoCamera::SimStereoCamera(World& world, Renderer& renderer, SimStereoCameraSetup setup,
@@ -275,25 +300,25 @@ models::Image SimStereoCamera::validMask(int camera_index) const {
   return mask;
 }
 
-models::DeviceStatus SimStereoCamera::Impl::renderCamera(int index,
-                                                         const Eigen::Isometry3d& T_world_cam,
-                                                         models::Image& out,
-                                                         models::DepthImage* depth) {
+models::DeviceStatus SimStereoCamera::Impl::renderIdeal(int index,
+                                                        const Eigen::Isometry3d& T_world_cam,
+                                                        models::Image& out,
+                                                        models::DepthImage* depth) {
   CameraPipeline& pipe = pipes[index];
-  if (!pipe.distorted) {
-    const RenderStatus status =
-        renderer.renderPinhole(world, pipe.true_camera, T_world_cam, out, depth);
-    if (status != RenderStatus::kOk) {
-      last_error = "SimStereoCamera: render failed: " + renderer.lastError();
-      return models::DeviceStatus::kFault;
-    }
-  } else {
-    const RenderStatus status = renderer.renderPinhole(
-        world, *pipe.render_camera, T_world_cam, pipe.ideal, depth ? &pipe.ideal_depth : nullptr);
-    if (status != RenderStatus::kOk) {
-      last_error = "SimStereoCamera: render failed: " + renderer.lastError();
-      return models::DeviceStatus::kFault;
-    }
+  const RenderStatus status =
+      pipe.distorted ? renderer.renderPinhole(world, *pipe.render_camera, T_world_cam, pipe.ideal,
+                                              depth ? &pipe.ideal_depth : nullptr)
+                     : renderer.renderPinhole(world, pipe.true_camera, T_world_cam, out, depth);
+  if (status != RenderStatus::kOk) {
+    last_error = "SimStereoCamera: render failed: " + renderer.lastError();
+    return models::DeviceStatus::kFault;
+  }
+  return models::DeviceStatus::kOk;
+}
+
+void SimStereoCamera::Impl::postProcess(int index, models::Image& out, models::DepthImage* depth) {
+  CameraPipeline& pipe = pipes[index];
+  if (pipe.distorted) {
     const int w = pipe.true_camera.width();
     const int h = pipe.true_camera.height();
     out.data.resize(static_cast<size_t>(w) * h * 3);
@@ -317,8 +342,14 @@ models::DeviceStatus SimStereoCamera::Impl::renderCamera(int index,
       depth->stamp_s = pipe.ideal_depth.stamp_s;
     }
   }
-  if (!noise_table.empty()) addNoise(out.data, rng, noise_table);
-  return models::DeviceStatus::kOk;
+  if (!noise_table.empty()) applyNoise(out.data, noise[index]);
+}
+
+void SimStereoCamera::Impl::drawNoise(int index) {
+  if (noise_table.empty()) return;
+  const models::PinholeCamera& cam = pipes[index].true_camera;
+  drawNoiseSamples(noise[index], static_cast<size_t>(cam.width()) * cam.height() * 3, rng,
+                   noise_table);
 }
 
 models::DeviceStatus SimStereoCamera::grab(models::StereoFrame& frame) {
@@ -329,11 +360,21 @@ models::DeviceStatus SimStereoCamera::grab(models::StereoFrame& frame) {
     const Eigen::Isometry3d T_world_right = T_world_left * im.setup.true_rig.T_left_right;
     const size_t slots = im.ring.size();
     models::StereoFrame& slot = im.ring[static_cast<size_t>(im.renders % slots)];
-    models::DeviceStatus status =
-        im.renderCamera(0, T_world_left, slot.left, im.options.depth ? &slot.depth_left : nullptr);
-    if (status == models::DeviceStatus::kOk)
-      status = im.renderCamera(1, T_world_right, slot.right, nullptr);
+    models::DepthImage* depth_left = im.options.depth ? &slot.depth_left : nullptr;
+    // While OpenGL draws the right image, a second thread draws the left image's noise,
+    // remaps and noises it, and draws the right image's noise. The draws stay in their
+    // order (left then right), so the images do not depend on the overlap.
+    models::DeviceStatus status = im.renderIdeal(0, T_world_left, slot.left, depth_left);
     if (status != models::DeviceStatus::kOk) return status;
+    std::future<void> left_post = std::async(std::launch::async, [&] {
+      im.drawNoise(0);
+      im.postProcess(0, slot.left, depth_left);
+      im.drawNoise(1);
+    });
+    status = im.renderIdeal(1, T_world_right, slot.right, nullptr);
+    left_post.get();  // rethrows what the left's post-processing threw
+    if (status != models::DeviceStatus::kOk) return status;
+    im.postProcess(1, slot.right, nullptr);
     if (!im.options.depth) {
       slot.depth_left.depth_m.clear();
       slot.depth_left.width = slot.depth_left.height = 0;

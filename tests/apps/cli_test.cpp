@@ -95,3 +95,39 @@ TEST(Cli, InspectLocatesTheHoleInBothImages) {
   EXPECT_NE(r.output.find("right camera sees the hole at pixel"), std::string::npos) << r.output;
   EXPECT_EQ(r.output.find("OUTSIDE"), std::string::npos) << r.output;
 }
+
+TEST(Cli, RenderWritesAPngAndRefusesBadViews) {
+  const auto dir = std::filesystem::temp_directory_path() / "linework_cli_test";
+  std::filesystem::create_directories(dir);
+  const std::string png = (dir / "overview.png").string();
+  std::filesystem::remove(png);
+  const CommandResult r = run("render --width 160 --height 120 --out " + png);
+  ASSERT_EQ(r.status, 0) << r.output;
+  ASSERT_TRUE(std::filesystem::exists(png));
+  // A PNG starts with its 8-byte signature; width and height are in the IHDR chunk.
+  std::ifstream in(png, std::ios::binary);
+  unsigned char head[24] = {};
+  in.read(reinterpret_cast<char*>(head), sizeof head);
+  EXPECT_EQ(head[1], 'P');
+  EXPECT_EQ((head[16] << 24) | (head[17] << 16) | (head[18] << 8) | head[19], 160);
+  EXPECT_EQ((head[20] << 24) | (head[21] << 16) | (head[22] << 8) | head[23], 120);
+  EXPECT_EQ(run("render --view nowhere --out " + png).status, 2);
+}
+
+TEST(Cli, DatasetSynthThenShow) {
+  const auto dir = std::filesystem::temp_directory_path() / "linework_cli_test" / "synth";
+  std::filesystem::remove_all(dir);
+  const std::string traj = tempFile("traj.csv", "time_s,joint_1\n0,0\n0.2,0.01\n");
+  const CommandResult w =
+      run("dataset synth --trajectory " + traj + " --rate 10 --out " + dir.string());
+  ASSERT_EQ(w.status, 0) << w.output;
+  const CommandResult s = run("dataset show " + dir.string());
+  ASSERT_EQ(s.status, 0) << s.output;
+  EXPECT_NE(s.output.find("3 frames, 640x480x3, stereo"), std::string::npos) << s.output;
+  // Writing again without --overwrite is refused; a folder that is no dataset is bad input.
+  EXPECT_NE(run("dataset synth --trajectory " + traj + " --out " + dir.string()).status, 0);
+  const CommandResult bad = run("dataset show " + (dir / "left").string());
+  EXPECT_EQ(bad.status, 2);
+  EXPECT_EQ(bad.output, (dir / "left" / "dataset.yaml").string() +
+                            ": no dataset.yaml: not a Linework dataset\n");
+}

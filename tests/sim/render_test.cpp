@@ -31,6 +31,7 @@
 #include <cstdio>
 #include <sstream>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include <linework/models/camera.hpp>
@@ -184,12 +185,12 @@ ErrorStats checkDiscs(const lw::models::Image& image, const std::vector<Disc>& d
 /// Expected centroid of the distorted image of a fronto-parallel disc: the distorted
 /// pixel p(x) = K distort(x) averaged over the disc (normalized plane, radius r / Z)
 /// with weight |det dp/dx| (area element of the output image). Midpoint rule on a
-/// 401 x 401 grid; its error is far below 1e-3 px for these sizes.
+/// 201 x 201 grid; against a 1601 x 1601 grid it differs by ~1e-5 px for these discs.
 Eigen::Vector2d distortedDiscCentroid(const PinholeCamera& camera,
                                       const Eigen::Vector3d& centre_cam, double radius_m) {
   const Eigen::Vector2d c(centre_cam.x() / centre_cam.z(), centre_cam.y() / centre_cam.z());
   const double rho = radius_m / centre_cam.z();
-  constexpr int n = 401;
+  constexpr int n = 201;
   Eigen::Vector2d sum = Eigen::Vector2d::Zero();
   double weight = 0;
   for (int i = 0; i < n; ++i) {
@@ -315,19 +316,21 @@ TEST(SimStereoCamera, UndistortionFailuresAreMarkedAndBlack) {
   Renderer renderer(world, testOptions());
   lw::models::Distortion strong_barrel;
   strong_barrel.k1 = -0.5;  // r (1 - 0.5 r^2) folds at r = 0.816, distorted r 0.544
-  const PinholeCamera lens(640, 480, 550.0, 550.0, 319.5, 239.5, strong_barrel);
+  // A small image (undistortion beyond the fold is slow to give up, and the geometry is
+  // the same at any scale): 160 x 120, f = 137.5 px.
+  const PinholeCamera lens(160, 120, 137.5, 137.5, 79.5, 59.5, strong_barrel);
   lw::sim::SimStereoCameraSetup setup{lw::models::StereoRig{lens, lens, kIdentity},
                                       lw::models::StereoRig{lens, lens, kIdentity}, "cam",
                                       kIdentity};
   setup.believed_rig.T_left_right.translation().x() = 0.1;
   setup.true_rig.T_left_right.translation().x() = 0.1;
   lw::sim::SimStereoCamera camera(world, renderer, setup);
-  // The corners, at distorted radius 400 / 550 = 0.73 > 0.544, have no preimage.
+  // The corners, at distorted radius 100 / 137.5 = 0.73 > 0.544, have no preimage.
   EXPECT_GT(camera.invalidPixelCount(0), 0);
   const lw::models::Image mask = camera.validMask(0);
-  ASSERT_EQ(mask.width, 640);
-  EXPECT_EQ(mask.data[0], 0);                  // corner: invalid
-  EXPECT_EQ(mask.data[240 * 640 + 320], 255);  // centre: valid
+  ASSERT_EQ(mask.width, 160);
+  EXPECT_EQ(mask.data[0], 0);                // corner: invalid
+  EXPECT_EQ(mask.data[60 * 160 + 80], 255);  // centre: valid
   lw::models::StereoFrame frame;
   ASSERT_EQ(camera.grab(frame), lw::models::DeviceStatus::kOk) << camera.lastError();
   int invalid_lit = 0, valid_dark = 0;
@@ -338,7 +341,7 @@ TEST(SimStereoCamera, UndistortionFailuresAreMarkedAndBlack) {
   }
   EXPECT_EQ(invalid_lit, 0);
   std::printf("strong barrel: %d of %d pixels invalid; %d valid pixels dark (edge of the map)\n",
-              camera.invalidPixelCount(0), 640 * 480, valid_dark);
+              camera.invalidPixelCount(0), 160 * 120, valid_dark);
 }
 
 TEST(Renderer, DepthOfAFrontoParallelPlaneIsZAlongTheAxis) {
@@ -417,7 +420,8 @@ lw::sim::SimStereoCameraSetup plainSetup() {
   lw::models::Distortion lens;
   lens.k1 = -0.05;
   lens.k2 = 0.01;
-  const PinholeCamera camera(640, 480, 554.26, 554.26, 319.5, 239.5, lens);
+  // 320 x 240, 60 deg horizontal field of view (the shipped rig at half size).
+  const PinholeCamera camera(320, 240, 277.13, 277.13, 159.5, 119.5, lens);
   lw::models::StereoRig rig{camera, camera, kIdentity};
   rig.T_left_right.translation().x() = 0.3;
   return {rig, rig, "cam", kIdentity};
@@ -450,20 +454,23 @@ TEST(SimStereoCamera, NoiseIsSeededBitwiseReproducibleAndHasTheStatedSigma) {
   ASSERT_EQ(clean.grab(f0), lw::models::DeviceStatus::kOk);
   // Statistics over the grey plane (value ~128, far from the clamps): noisy = round(clean
   // + n) with integer clean, so the difference is round(n), of variance sigma^2 + 1/12.
-  // With N ~ 4e5 samples the relative standard error of the standard deviation is
-  // 1 / sqrt(2 N) ~ 1.1e-3 and that of the mean sigma / sqrt(N) ~ 6e-3 grey levels: test
-  // at 1 % and 0.05 grey levels (> 5 standard errors).
+  // With N ~ 4e5 samples (both images) the relative standard error of the standard
+  // deviation is 1 / sqrt(2 N) ~ 1.1e-3 and that of the mean sigma / sqrt(N) ~ 6e-3 grey
+  // levels: test at 1 % and 0.05 grey levels (> 5 standard errors).
   double sum = 0, sum_sq = 0;
   long n = 0;
-  for (size_t i = 0; i < f0.left.data.size(); ++i) {
-    const int clean_value = f0.left.data[i];
-    if (clean_value < 100 || clean_value > 156) continue;  // the plane, not the sphere
-    const double diff = double(fa.left.data[i]) - clean_value;
-    sum += diff;
-    sum_sq += diff * diff;
-    ++n;
+  for (const auto& [noisy, clean_image] :
+       {std::pair{&fa.left, &f0.left}, std::pair{&fa.right, &f0.right}}) {
+    for (size_t i = 0; i < clean_image->data.size(); ++i) {
+      const int clean_value = clean_image->data[i];
+      if (clean_value < 100 || clean_value > 156) continue;  // the plane, not the sphere
+      const double diff = double(noisy->data[i]) - clean_value;
+      sum += diff;
+      sum_sq += diff * diff;
+      ++n;
+    }
   }
-  ASSERT_GT(n, 300000);
+  ASSERT_GT(n, 350000);
   const double mean = sum / n;
   const double sd = std::sqrt(sum_sq / n - mean * mean);
   const double expected_sd = std::sqrt(16.0 + 1.0 / 12.0);

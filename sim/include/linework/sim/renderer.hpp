@@ -96,8 +96,10 @@ struct RendererOptions {
   int max_width_px = 2048;
   int max_height_px = 2048;
   /// MSAA samples per pixel of the offscreen buffer (0 = none). Anti-aliased edges
-  /// integrate over the pixel as a real sensor does; 4 costs about 1.5x the time of 0
-  /// with llvmpipe.
+  /// integrate over the pixel as a real sensor does, which sub-pixel measurements need:
+  /// the disc centroids of tests/sim/render_test.cpp are within 0.04 px of the
+  /// projection with 4, but up to 0.16 px off with 0. 4 costs about 2.2x the time of 0
+  /// with llvmpipe (18 vs 8 ms for 640 x 480; 2 and 8 cost the same as 4).
   int multisamples = 4;
   /// Shadows of the model's lights (castshadow). With llvmpipe they are the largest
   /// cost of a frame: each shadow-casting light renders a shadow map first.

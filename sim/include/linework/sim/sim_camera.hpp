@@ -34,12 +34,15 @@
 //
 // Noise: independent zero-mean Gaussian per pixel and channel, standard deviation
 // pixel_noise_sigma in grey levels (of 255), added to the 8-bit value before rounding
-// and clamping to [0, 255]. Samples are drawn from one std::mt19937_64 seeded with
-// `seed`, in a fixed order (left then right image, row-major, channel), through a
-// 65536-entry inverse-CDF table (the midpoint quantiles Phi^-1((i + 0.5) / 65536),
-// scaled to unit variance; tails truncated at 4.3 sigma): each 64-bit draw gives four
-// samples. The images are therefore bitwise identical for the same seed, options and
-// sequence of grabs (on the same platform build).
+// and clamping to [0, 255] (the table holds the rounded samples: for an integer value p,
+// round(p + n) = p + round(n), so this is the same). Samples are drawn from one
+// std::mt19937_64 seeded with `seed`, in a fixed order (left then right image,
+// row-major, channel), through a 65536-entry inverse-CDF table (the midpoint quantiles
+// Phi^-1((i + 0.5) / 65536), scaled to unit variance; tails truncated at 4.3 sigma):
+// each 64-bit draw gives four samples, low 16 bits first. The images are therefore
+// bitwise identical for the same seed, options and sequence of grabs (on the same
+// platform build). grab() draws the left image's noise and post-processes it on a second
+// thread while OpenGL renders the right image; the order of the draws does not change.
 //
 // Latency: with latency_frames = N, grab() renders the world as it is now and returns
 // the frame rendered N grabs ago; during the first N grabs there is no such frame and
