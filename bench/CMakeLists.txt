@@ -8,3 +8,4 @@ target_link_libraries(sim_render_bench PRIVATE linework::sim benchmark::benchmar
 # pole_crossarm), at rest and with the bolt in contact in the hole. Run from the source tree.
 add_executable(sim_physics_bench sim_physics_bench.cpp)
 target_link_libraries(sim_physics_bench PRIVATE linework::sim benchmark::benchmark)
+target_include_directories(sim_physics_bench PRIVATE ${PROJECT_SOURCE_DIR}/tests)

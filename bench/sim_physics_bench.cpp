@@ -16,6 +16,7 @@
 
 #include <chrono>
 #include <filesystem>
+#include <support/insertion_rig.hpp>
 
 #include <linework/models/kinematics.hpp>
 #include <linework/sim/world.hpp>
@@ -65,53 +66,12 @@ void DefaultWorldStep(benchmark::State& state) {
 }
 BENCHMARK(DefaultWorldStep)->Arg(1)->Arg(100)->Unit(benchmark::kMicrosecond);
 
-// The insertion rig of tests/sim/world_test.cpp: prismatic x, y, z carrying the tool chain
-// of lw6_boom (F/T sensor, gripper, bolt) with the bolt along world +x; the y drive is
-// limited to 2 N so that the chamfer centres the bolt and it rests on the hole wall.
-models::RobotModel gantryRig(const Eigen::Vector3d& tip_world) {
-  const models::RobotModel& donor = lw6();
-  models::RobotModel r;
-  r.name = "insertion_rig";
-  r.arm.base_link = "gantry_base";
-  r.links.push_back({"gantry_base", {}, Eigen::Vector4d(0.5, 0.5, 0.5, 1), std::nullopt});
-  const char* axes[3] = {"x", "y", "z"};
-  std::string parent = "gantry_base";
-  for (int k = 0; k < 3; ++k) {
-    const std::string child = std::string("carriage_") + axes[k];
-    r.links.push_back({child, {}, Eigen::Vector4d(0.5, 0.5, 0.5, 1), 5.0});
-    models::JointSpec j;
-    j.name = std::string("slide_") + axes[k];
-    j.type = models::JointType::prismatic;
-    j.parent_link = parent;
-    j.child_link = child;
-    j.axis = Eigen::Vector3d::Unit(k);
-    j.position_lower = -2.0;
-    j.position_upper = 2.0;
-    j.velocity_limit = 0.1;
-    j.effort_limit = k == 1 ? 2.0 : 0.0;
-    r.arm.joints.push_back(j);
-    parent = child;
-  }
-  r.tool = donor.tool;
-  r.tool.joints.front().parent_link = parent;
-  for (const auto& name : {"ft_sensor", "gripper", "bolt"})
-    r.links.push_back(*donor.findLink(name));
-  for (const auto& f : donor.frames) {
-    if (f.link == "gripper" || f.link == "bolt") r.frames.push_back(f);
-  }
-  r.ft = donor.ft;
-  const Eigen::Vector3d tip0 =
-      models::Kinematics(r).fk(Eigen::VectorXd::Zero(3), "bolt_tip").translation();
-  for (int k = 0; k < 3; ++k)
-    r.state.positions[std::string("slide_") + axes[k]] = tip_world[k] - tip0[k];
-  return r;
-}
-
 void BoltInHoleStep(benchmark::State& state) {
   const Eigen::Isometry3d T_world_hole = scene().worldPose("Hole_RoadSide_CrossArm");
   const Eigen::Vector3d start = T_world_hole * Eigen::Vector3d(0, 0.002, -0.005);
   const Eigen::Vector3d deep = T_world_hole * Eigen::Vector3d(0, 0.002, 0.010);
-  const models::RobotModel rig = gantryRig(start);
+  const models::RobotModel rig =
+      testing::gantryRig(lw6(), {start, 2.0});  // 2 N laterally: the chamfer centres it
   sim::World w = sim::World::build(rig, scene());
   const Eigen::Vector3d tip0 =
       models::Kinematics(rig).fk(Eigen::VectorXd::Zero(3), "bolt_tip").translation();

@@ -119,7 +119,8 @@ int inspect(const InspectArgs& args) {
     out << "\nThe robot has no stereo pair: Find cannot triangulate.\n";
   }
   out << "\nThe InsertBolt task (Find -> MoveP -> MoveVF -> MoveFC) will run on this set-up "
-         "once the simulation, vision and servo modules land.\n";
+         "once the vision, servo and task modules land; the simulated world is there now "
+         "(linework render, linework dataset synth).\n";
   std::cout << out.str();
   return 0;
 }

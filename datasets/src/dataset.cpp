@@ -99,6 +99,35 @@ void writeFileAtomically(const fs::path& path, const std::string& text) {
   fs::rename(tmp, path);
 }
 
+// Reads one optional ground-truth CSV (frame,name,<values>): frames must exist, names
+// be non-empty, and a (frame, name) pair appear once. `values` parses the columns
+// after the name into the sample.
+template <typename Sample, typename ParseValues>
+void readGroundTruth(const fs::path& path, const std::vector<std::string>& header,
+                     std::int64_t frames, std::vector<Sample>& samples,
+                     std::map<std::pair<std::int64_t, std::string>, std::size_t>& index,
+                     ParseValues values) {
+  if (!fs::exists(path)) return;
+  const csv::Table t = csv::read(path.string());
+  csv::expectHeader(t, header);
+  for (const csv::Row& row : t.rows) {
+    Sample s;
+    s.frame = csv::integer(t, row, 0, "frame");
+    if (s.frame >= frames) {
+      throw ParseError(t.at(row), "frame " + std::to_string(s.frame) + " is not in the dataset (" +
+                                      std::to_string(frames) + " frames)");
+    }
+    s.name = row.fields[1];
+    if (s.name.empty()) throw ParseError(t.at(row), "empty name");
+    values(t, row, s);
+    if (!index.emplace(std::make_pair(s.frame, s.name), samples.size()).second) {
+      throw ParseError(t.at(row),
+                       "frame " + std::to_string(s.frame) + " has '" + s.name + "' twice");
+    }
+    samples.push_back(std::move(s));
+  }
+}
+
 }  // namespace
 
 // ---------------------------------------------------------------------------
@@ -431,50 +460,17 @@ Dataset Dataset::open(const std::string& dir, const OpenOptions& options) {
   }
 
   // Ground truth (optional files).
-  const fs::path poses_path = root / "groundtruth" / "poses.csv";
-  if (fs::exists(poses_path)) {
-    const csv::Table t = csv::read(poses_path.string());
-    csv::expectHeader(t, kPoseHeader);
-    for (const csv::Row& row : t.rows) {
-      PoseSample s;
-      s.frame = csv::integer(t, row, 0, "frame");
-      if (s.frame >= ds.size()) {
-        throw ParseError(t.at(row), "frame " + std::to_string(s.frame) +
-                                        " is not in the dataset (" + std::to_string(ds.size()) +
-                                        " frames)");
-      }
-      s.name = row.fields[1];
-      if (s.name.empty()) throw ParseError(t.at(row), "empty name");
-      s.T_world_x = parsePose(t, row, 2, "frame " + std::to_string(s.frame) + " " + s.name);
-      if (!ds.pose_index_.emplace(std::make_pair(s.frame, s.name), ds.poses_.size()).second) {
-        throw ParseError(t.at(row),
-                         "frame " + std::to_string(s.frame) + " has '" + s.name + "' twice");
-      }
-      ds.poses_.push_back(std::move(s));
-    }
-  }
-  const fs::path points_path = root / "groundtruth" / "points.csv";
-  if (fs::exists(points_path)) {
-    const csv::Table t = csv::read(points_path.string());
-    csv::expectHeader(t, kPointHeader);
-    for (const csv::Row& row : t.rows) {
-      PointSample s;
-      s.frame = csv::integer(t, row, 0, "frame");
-      if (s.frame >= ds.size()) {
-        throw ParseError(t.at(row), "frame " + std::to_string(s.frame) +
-                                        " is not in the dataset (" + std::to_string(ds.size()) +
-                                        " frames)");
-      }
-      s.name = row.fields[1];
-      if (s.name.empty()) throw ParseError(t.at(row), "empty name");
-      for (int k = 0; k < 3; ++k) s.p_world_m[k] = csv::number(t, row, 2 + k, t.header[2 + k]);
-      if (!ds.point_index_.emplace(std::make_pair(s.frame, s.name), ds.points_.size()).second) {
-        throw ParseError(t.at(row),
-                         "frame " + std::to_string(s.frame) + " has '" + s.name + "' twice");
-      }
-      ds.points_.push_back(std::move(s));
-    }
-  }
+  readGroundTruth(root / "groundtruth" / "poses.csv", kPoseHeader, ds.size(), ds.poses_,
+                  ds.pose_index_, [](const csv::Table& t, const csv::Row& row, PoseSample& s) {
+                    s.T_world_x =
+                        parsePose(t, row, 2, "frame " + std::to_string(s.frame) + " " + s.name);
+                  });
+  readGroundTruth(root / "groundtruth" / "points.csv", kPointHeader, ds.size(), ds.points_,
+                  ds.point_index_, [](const csv::Table& t, const csv::Row& row, PointSample& s) {
+                    for (int k = 0; k < 3; ++k) {
+                      s.p_world_m[k] = csv::number(t, row, 2 + k, t.header[2 + k]);
+                    }
+                  });
 
   if (options.decode_images) {
     for (std::int64_t i = 0; i < ds.size(); ++i) ds.loadFrame(i);
