@@ -3,11 +3,12 @@
 #include <charconv>
 #include <cmath>
 #include <iomanip>
-#include <linework/models/errors.hpp>
-#include <linework/models/pose.hpp>
 #include <sstream>
 #include <stdexcept>
 #include <vector>
+
+#include <linework/models/errors.hpp>
+#include <linework/models/pose.hpp>
 
 namespace linework::models {
 
@@ -171,7 +172,8 @@ Eigen::Isometry3d parseMatrixText(std::string_view text, std::string_view source
       continue;
     }
     size_t j = i;
-    while (j < text.size() && std::string_view(" \t\r\n,").find(text[j]) == std::string_view::npos) ++j;
+    while (j < text.size() && std::string_view(" \t\r\n,").find(text[j]) == std::string_view::npos)
+      ++j;
     const std::string_view token = text.substr(i, j - i);
     if (count == 16) throw error(line, "more than 16 numbers in a 4x4 matrix");
     double value = 0;
@@ -184,11 +186,11 @@ Eigen::Isometry3d parseMatrixText(std::string_view text, std::string_view source
     i = j;
   }
   if (count < 16) {
-    throw error(count > 0 ? line_of[count - 1] : 1, "expected 16 numbers for a 4x4 matrix, found " + std::to_string(count));
+    throw error(count > 0 ? line_of[count - 1] : 1,
+                "expected 16 numbers for a 4x4 matrix, found " + std::to_string(count));
   }
-  return isometryFromRowMajor(v, tolerance, [&](int k, const std::string& msg) {
-    throw error(line_of[k], msg);
-  });
+  return isometryFromRowMajor(v, tolerance,
+                              [&](int k, const std::string& msg) { throw error(line_of[k], msg); });
 }
 
 std::array<double, 16> toPaper16(const Eigen::Isometry3d& T) {

@@ -29,13 +29,8 @@ namespace {
 
 constexpr double kEps = std::numeric_limits<double>::epsilon();
 
-std::string replay() {
-  return " (LINEWORK_SEED=" + std::to_string(linework::testing::seed()) + ")";
-}
-
-double uniform(std::mt19937_64& rng, double lo, double hi) {
-  return std::uniform_real_distribution<double>(lo, hi)(rng);
-}
+using linework::testing::replay;
+using linework::testing::uniform;
 
 lm::PinholeCamera randomCamera(std::mt19937_64& rng) {
   const double fx = uniform(rng, 450, 700);

@@ -21,13 +21,8 @@ namespace {
 
 constexpr double kEps = std::numeric_limits<double>::epsilon();
 
-std::string replay() {
-  return " (LINEWORK_SEED=" + std::to_string(linework::testing::seed()) + ")";
-}
-
-double uniform(std::mt19937_64& rng, double lo, double hi) {
-  return std::uniform_real_distribution<double>(lo, hi)(rng);
-}
+using linework::testing::replay;
+using linework::testing::uniform;
 
 /// A realistic 640x480 camera. Even trials: a 50-65 deg lens with mild distortion
 /// (|k1| <= 0.1); odd trials: a 70-80 deg wide-angle lens with strong barrel

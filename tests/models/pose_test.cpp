@@ -5,9 +5,10 @@
 // shows up at 1e-1).
 #include <gtest/gtest.h>
 
+#include <support/property.hpp>
+
 #include <linework/models/errors.hpp>
 #include <linework/models/pose.hpp>
-#include <support/property.hpp>
 
 namespace lm = linework::models;
 using linework::testing::trials;
@@ -148,10 +149,9 @@ TEST(Pose, MatrixTextErrorsNameTheLine) {
 
 TEST(Pose, PaperSixteenNumberForm) {
   // The MoveP target of the paper's Table II, exactly as printed (translation in cm).
-  const std::array<double, 16> paper = {0.000000,  -0.000001, 0.999999,  41.198987,
-                                        0.000003,  -1.000000, -0.000001, -0.001019,
-                                        1.000000,  0.000003,  0.000000,  63.992144,
-                                        0,         0,         0,         1};
+  const std::array<double, 16> paper = {
+      0.000000, -0.000001, 0.999999, 41.198987, 0.000003, -1.000000, -0.000001, -0.001019,
+      1.000000, 0.000003,  0.000000, 63.992144, 0,        0,         0,         1};
   const auto T = lm::fromPaper16(paper);
   EXPECT_TRUE(lm::isRotation(T.linear(), 1e-12));
   EXPECT_NEAR(T.translation().x(), 0.41198987, 1e-12);

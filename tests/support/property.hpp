@@ -29,4 +29,12 @@ inline std::mt19937_64 rng(std::uint64_t fallback = 20261213) {
   return std::mt19937_64(seed(fallback));
 }
 
+/// " (LINEWORK_SEED=<seed>)": append to a failure message so the run can be replayed.
+inline std::string replay() { return " (LINEWORK_SEED=" + std::to_string(seed()) + ")"; }
+
+/// A uniform draw in [lo, hi).
+inline double uniform(std::mt19937_64& rng, double lo, double hi) {
+  return std::uniform_real_distribution<double>(lo, hi)(rng);
+}
+
 }  // namespace linework::testing
