@@ -165,7 +165,12 @@ SynthSummary synthesizeDataset(const models::RobotModel& robot,
   Eigen::VectorXd platform_target = platform_state.position;
 
   datasets::DatasetInfo info;
-  info.name = std::filesystem::path(out_dir).filename().string();
+  // The folder's name ("out/synth1/" names "synth1").
+  info.name = std::filesystem::path(out_dir).lexically_normal().parent_path().filename().string();
+  if (const auto leaf = std::filesystem::path(out_dir).filename(); !leaf.empty()) {
+    info.name = leaf.string();
+  }
+  if (info.name.empty()) info.name = "synthetic";
   info.description = "Synthetic: robot '" + robot.name + "' in scene '" + environment.name() + "'" +
                      (perturbation ? ", truth perturbed by " + options.perturbation_file : "") +
                      ", seed " + std::to_string(options.seed);
