@@ -130,6 +130,10 @@ SynthSummary synthesizeDataset(const models::RobotModel& robot,
     world_options = worldOptions(*perturbation, world_options);
     camera_setup = simCameraSetup(believed_rig, *perturbation, robot.stereo->frame);
     camera_options = simCameraOptions(*perturbation, camera_options);
+    // A recorded dataset stamps each frame at its exposure, with the joints and the
+    // truth of that instant, so a frame of latency has nothing to change here (it
+    // matters in closed loops, which build their own SimStereoCamera).
+    camera_options.latency_frames = 0;
   }
 
   World world = World::build(true_robot, true_environment, world_options);
@@ -217,8 +221,10 @@ SynthSummary synthesizeDataset(const models::RobotModel& robot,
         world.step();
       }
     }
-    if (camera.grab(images) != models::DeviceStatus::kOk) {
-      throw std::runtime_error("frame " + std::to_string(k) + ": " + camera.lastError());
+    if (const models::DeviceStatus status = camera.grab(images);
+        status != models::DeviceStatus::kOk) {
+      throw std::runtime_error("frame " + std::to_string(k) + ": camera: " +
+                               std::string(models::toString(status)) + " " + camera.lastError());
     }
     arm.read(arm_state);
     platform.read(platform_state);

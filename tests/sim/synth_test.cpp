@@ -103,3 +103,33 @@ TEST(Synth, BadInputIsRefusedWithTheReason) {
     EXPECT_EQ(std::string(e.what()), (dir / "t.csv").string() + ":3: time_s 0 is not after 0");
   }
 }
+
+TEST(Synth, PerturbedTruthIsRecordedAndDiffersFromTheModel) {
+  const lm::RobotModel robot = lm::loadRobot(kRobot);
+  const lm::Environment scene = lm::Environment::load(kScene);
+  const auto root = linework::testing::testTempDir();
+  const auto dir = root / "synth";
+  ls::SynthOptions options;
+  options.perturbation_file = "sim/perturbations/default.yaml";
+  options.seed = 5;
+  ls::JointTrajectory still = shortMove(robot);
+  still.time_s = {0.0, 0.1};
+  ls::synthesizeDataset(robot, scene, nominalRig(), still, dir.string(), options);
+  const ld::Dataset ds = ld::Dataset::open(dir.string());
+  ASSERT_EQ(ds.size(), 2);
+  EXPECT_TRUE(std::filesystem::exists(dir / "groundtruth" / "perturbation.yaml"));
+  // default.yaml moves the crossarm by sigma 20 mm per axis: the true hole is away from
+  // the model's. (A draw under 0.1 mm in all three axes has probability ~1e-7.)
+  const auto hole = ds.groundTruthPose(0, "Hole_RoadSide_CrossArm");
+  ASSERT_TRUE(hole.has_value());
+  EXPECT_GT((hole->translation() - scene.worldPose("Hole_RoadSide_CrossArm").translation()).norm(),
+            1e-4);
+  // The same seed gives the same truth.
+  const auto dir2 = root / "synth2";
+  ls::synthesizeDataset(robot, scene, nominalRig(), still, dir2.string(), options);
+  const auto same = [&](const std::string& file) {
+    return linework::testing::readText(dir / file) == linework::testing::readText(dir2 / file);
+  };
+  EXPECT_TRUE(same("groundtruth/poses.csv"));
+  EXPECT_TRUE(same("left/000001.png"));  // byte for byte (not printed: binary)
+}

@@ -40,7 +40,8 @@ struct SynthOptions {
   bool depth = false;                 ///< Also write the left depth image.
   std::uint64_t seed = 1;
   /// Perturbation spec (sim/perturbations/*.yaml) drawn with `seed`; "" = truth
-  /// equals the model. Its image noise and latency replace the two fields above.
+  /// equals the model. Its image noise replaces image_noise_sigma_dn; its latency is
+  /// not applied (frames are stamped at their exposure, with that instant's truth).
   std::string perturbation_file;
   std::string calibration_file;  ///< Copied into the dataset (the believed rig's file).
   std::string created_by;        ///< Written into dataset.yaml.
