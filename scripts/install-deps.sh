@@ -16,7 +16,7 @@ packages=(
   libopencv-dev
   # sim/: MuJoCo physics, headless OpenGL through EGL (Mesa llvmpipe without a GPU),
   # AprilTag bitmaps for calibration targets
-  libmujoco-dev libegl-dev libegl-mesa0 libgl1-mesa-dri libgl-dev libapriltag-dev
+  libmujoco-dev libegl-dev libegl-mesa0 libgl1-mesa-dri libgl-dev libopengl-dev libapriltag-dev
   libqhull-dev  # mujocoConfig.cmake names /usr/include/libqhull_r
   # apps/ and logging
   libcli11-dev libspdlog-dev libfmt-dev nlohmann-json3-dev
