@@ -18,3 +18,5 @@ linework_add_test(datasets_dataset_test SOURCES datasets/dataset_test.cpp DEPS l
                   LABELS datasets)
 linework_add_test(sim_synth_test SOURCES sim/synth_test.cpp DEPS linework::sim linework::datasets
                   LABELS sim)
+linework_add_test(vision_triangulation_test SOURCES vision/triangulation_test.cpp
+                  DEPS linework::vision linework::calibration LABELS vision)

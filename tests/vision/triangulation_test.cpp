@@ -6,6 +6,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <numbers>
 #include <random>
 #include <vector>
 
@@ -115,7 +116,7 @@ TEST(Triangulation, NoisyPointsMatchPredictedCovarianceAndOptimalBeatsDlt) {
   lv::TriangulationOptions mid = withMethod(lv::TriangulationMethod::kMidpoint);
   mid.pixel_sigma_px = kSigma;
 
-  double sq_opt = 0, sq_dlt = 0, sq_mid = 0, trace_opt = 0, trace_dlt = 0;
+  double sq_opt = 0, sq_dlt = 0, sq_mid = 0, trace_opt = 0, trace_dlt = 0, trace_mid = 0;
   int count = 0;
   for (int i = 0; i < n; ++i) {
     const Sample s = drawSample(rng, rig, 0.8, 1.2);
@@ -132,6 +133,7 @@ TEST(Triangulation, NoisyPointsMatchPredictedCovarianceAndOptimalBeatsDlt) {
     sq_mid += (rm.p_left_m - s.p_left).squaredNorm();
     trace_opt += ro.covariance_m2.trace();
     trace_dlt += rd.covariance_m2.trace();
+    trace_mid += rm.covariance_m2.trace();
     ++count;
   }
   const double rms_opt = std::sqrt(sq_opt / count), rms_dlt = std::sqrt(sq_dlt / count);
@@ -148,6 +150,16 @@ TEST(Triangulation, NoisyPointsMatchPredictedCovarianceAndOptimalBeatsDlt) {
   // "Not worse" is therefore tested with a 1e-3 relative margin here, and strictly on a
   // verged rig below, where the DLT's weighting differs from the ML one.
   EXPECT_LE(rms_opt, rms_dlt * (1.0 + 1e-3));
+  // The DLT's and midpoint's covariances come from a different computation (central
+  // differences, analytic undistortion Jacobian) than the optimal one's (ML information
+  // matrix); on this rig all three estimators agree to first order, so their predicted
+  // RMS must agree closely (observed ~1e-4; 1% allowed) and the DLT's must also predict
+  // its own error within the same 5% as above.
+  const double pred_mid = std::sqrt(trace_mid / count);
+  EXPECT_NEAR(pred_dlt / pred_opt, 1.0, 0.01);
+  EXPECT_NEAR(pred_mid / pred_opt, 1.0, 0.01);
+  EXPECT_NEAR(rms_dlt / pred_dlt, 1.0, 0.05);
+  EXPECT_NEAR(rms_mid / pred_mid, 1.0, 0.05);
 }
 
 // A verged rig (right camera toed in by 30 degrees, 0.6 m baseline) with close points off
@@ -159,7 +171,7 @@ TEST(Triangulation, OptimalBeatsDltOnVergedRig) {
   dist.k2 = 0.01;
   const lm::PinholeCamera cam(640, 480, 554.2562584220407, 554.2562584220407, 319.5, 239.5, dist);
   lm::StereoRig rig{cam, cam, Eigen::Isometry3d::Identity()};
-  rig.T_left_right.linear() = Eigen::AngleAxisd(-30.0 * M_PI / 180.0, Eigen::Vector3d::UnitY())
+  rig.T_left_right.linear() = Eigen::AngleAxisd(-30.0 * std::numbers::pi / 180.0, Eigen::Vector3d::UnitY())
                                   .toRotationMatrix();
   rig.T_left_right.translation() = Eigen::Vector3d(0.6, 0, 0);
   auto rng = linework::testing::rng();
@@ -295,4 +307,39 @@ TEST(Triangulation, BatchMatchesSingleAndReusesBuffer) {
   lv::triangulateBatch(rig, left, right, {}, out2);
   ASSERT_EQ(out2.size(), right.size());
   EXPECT_EQ(out2.front().status, lv::TriangulationStatus::kInvalidInput);
+}
+
+// niter2 alone (no Gauss-Newton polish). Without distortion and with fx = fy, normalized
+// coordinates are raw pixels up to the scale f, so niter2's optimum IS the raw-pixel
+// optimum: the polish must then move the point by ~nothing. Lindstrom reports niter2's
+// error relative to the exact (Hartley-Sturm) optimum at ~1e-10 relative for such noise,
+// i.e. ~1e-10 m at 1 m: 1e-8 m allowed. (With the nominal k1 = -0.05 the two optima differ
+// by up to ~0.2 mm through the change of metric, which is why kOptimal polishes.) A wrong
+// niter2 update would miss by about the noise-induced error, ~3 mm.
+TEST(Triangulation, Niter2AloneIsOptimalWithoutDistortion) {
+  const auto& nominal = nominalRig();
+  const lm::PinholeCamera cam(640, 480, nominal.left.fx(), nominal.left.fx(), 319.5, 239.5);
+  const lm::StereoRig rig{cam, cam, nominal.T_left_right};
+  auto rng = linework::testing::rng(11);
+  const int n = linework::testing::trials(500);
+  std::normal_distribution<double> noise(0.0, 0.3);
+  lv::TriangulationOptions plain = withMethod(lv::TriangulationMethod::kOptimal);
+  plain.max_refine_iterations = 0;
+  const lv::TriangulationOptions polished = withMethod(lv::TriangulationMethod::kOptimal);
+  double max_diff = 0;
+  for (int i = 0; i < n; ++i) {
+    const Sample s = drawSample(rng, rig, 0.8, 1.2);
+    const auto exact = lv::triangulate(rig, s.m1, s.m2, plain);
+    ASSERT_TRUE(exact.ok());
+    EXPECT_LE((exact.p_left_m - s.p_left).norm(), 1e-9 * s.p_left.norm());
+    const Eigen::Vector2d m1 = s.m1 + Eigen::Vector2d(noise(rng), noise(rng));
+    const Eigen::Vector2d m2 = s.m2 + Eigen::Vector2d(noise(rng), noise(rng));
+    const auto a = lv::triangulate(rig, m1, m2, plain);
+    const auto b = lv::triangulate(rig, m1, m2, polished);
+    ASSERT_TRUE(a.ok() && b.ok());
+    max_diff = std::max(max_diff, (a.p_left_m - b.p_left_m).norm());
+    EXPECT_LE(b.reprojection_error_px, a.reprojection_error_px + 1e-12);
+  }
+  std::printf("max |niter2 - polished| without distortion = %.3g m\n", max_diff);
+  EXPECT_LE(max_diff, 1e-8);
 }

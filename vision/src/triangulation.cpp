@@ -2,10 +2,12 @@
 #include "linework/vision/triangulation.hpp"
 
 #include <Eigen/Geometry>
+#include <Eigen/Cholesky>
 #include <Eigen/LU>
-#include <Eigen/SVD>
+#include <Eigen/Eigenvalues>
 #include <cmath>
 #include <limits>
+#include <numbers>
 #include <optional>
 
 namespace linework::vision {
@@ -54,7 +56,8 @@ double depthRight(const Context& ctx, const Eigen::Vector3d& p) {
 
 // Linear (DLT) triangulation from normalized points. Returns the Euclidean point
 // (possibly with infinite coordinates when the homogeneous w is 0).
-Eigen::Vector3d dlt(const Context& ctx, const Eigen::Vector2d& n1, const Eigen::Vector2d& n2) {
+Eigen::Matrix4d dltNormalMatrix(const Context& ctx, const Eigen::Vector2d& n1,
+                                const Eigen::Vector2d& n2) {
   Eigen::Matrix4d A;
   // P1 = [I | 0].
   A.row(0) << -1.0, 0.0, n1.x(), 0.0;
@@ -66,9 +69,40 @@ Eigen::Vector3d dlt(const Context& ctx, const Eigen::Vector2d& n1, const Eigen::
   A.row(2) = n2.x() * P2.row(2) - P2.row(0);
   A.row(3) = n2.y() * P2.row(2) - P2.row(1);
   for (int i = 0; i < 4; ++i) A.row(i).normalize();
-  const Eigen::JacobiSVD<Eigen::Matrix4d> svd(A, Eigen::ComputeFullV);
-  const Eigen::Vector4d X = svd.matrixV().col(3);
-  return X.head<3>() / X(3);
+  return A.transpose() * A;
+}
+
+Eigen::Vector3d dehomogenize(const Eigen::Vector4d& X) { return X.head<3>() / X(3); }
+
+// Homogeneous DLT solution (unit 4-vector).
+Eigen::Vector4d dltHomogeneous(const Context& ctx, const Eigen::Vector2d& n1,
+                               const Eigen::Vector2d& n2) {
+  // The right singular vector of A's smallest singular value is the eigenvector of the
+  // smallest eigenvalue of A^T A (eigenvalues in increasing order). Squaring the condition
+  // number is harmless here: the rows are unit, so the error of the vector is about
+  // eps * (sigma_1 / sigma_3)^2, ~1e-13 for parallax angles above ~1 degree.
+  const Eigen::SelfAdjointEigenSolver<Eigen::Matrix4d> eig(dltNormalMatrix(ctx, n1, n2));
+  return eig.eigenvectors().col(0);
+}
+
+Eigen::Vector3d dlt(const Context& ctx, const Eigen::Vector2d& n1, const Eigen::Vector2d& n2) {
+  return dehomogenize(dltHomogeneous(ctx, n1, n2));
+}
+
+// The DLT solution for slightly perturbed inputs, by inverse iteration from the unperturbed
+// solution X0 (used for the numerical Jacobian: much cheaper than a new eigensolver). With
+// the shift s = 1e-9 trace(M) (keeps M + s I positive definite when the smallest eigenvalue
+// is ~0), each iteration shrinks the error by (l0 + s) / (l1 + s), l0 ~ (normalized noise)^2
+// ~ 1e-7 and l1 ~ parallax^2 ~ 1e-2: two iterations leave ~1e-10 of the perturbation, so
+// the central difference is exact to ~1e-10 relative.
+Eigen::Vector3d dltNear(const Context& ctx, const Eigen::Vector2d& n1, const Eigen::Vector2d& n2,
+                        const Eigen::Vector4d& X0) {
+  Eigen::Matrix4d M = dltNormalMatrix(ctx, n1, n2);
+  M.diagonal().array() += 1e-9 * M.trace();
+  const Eigen::LLT<Eigen::Matrix4d> llt(M);
+  Eigen::Vector4d X = X0;
+  for (int i = 0; i < 2; ++i) X = llt.solve(X).normalized();
+  return dehomogenize(X);
 }
 
 // Midpoint of the common perpendicular. Assumes non-parallel rays (checked before).
@@ -246,6 +280,9 @@ TriangulatedPoint triangulateOne(const Context& ctx, const Eigen::Vector2d& m1,
   // Central differences of the method in normalized coordinates, chained with the analytic
   // inverse of the pixel Jacobian of each camera.
   constexpr double h = 1e-6;
+  const Eigen::Vector4d X0 = options.method == TriangulationMethod::kDlt
+                                 ? Eigen::Vector4d(p->x(), p->y(), p->z(), 1.0).normalized()
+                                 : Eigen::Vector4d::Zero();
   Eigen::Matrix<double, 3, 4> Jn;
   for (int k = 0; k < 4; ++k) {
     Eigen::Vector2d a1 = n1, a2 = n2, b1 = n1, b2 = n2;
@@ -253,8 +290,14 @@ TriangulatedPoint triangulateOne(const Context& ctx, const Eigen::Vector2d& m1,
     Eigen::Vector2d& bk = k < 2 ? b1 : b2;
     ak(k % 2) += h;
     bk(k % 2) -= h;
-    const auto pa = solve(ctx, options.method, a1, a2);
-    const auto pb = solve(ctx, options.method, b1, b2);
+    std::optional<Eigen::Vector3d> pa, pb;
+    if (options.method == TriangulationMethod::kDlt) {
+      pa = dltNear(ctx, a1, a2, X0);
+      pb = dltNear(ctx, b1, b2, X0);
+    } else {
+      pa = solve(ctx, options.method, a1, a2);
+      pb = solve(ctx, options.method, b1, b2);
+    }
     if (!pa || !pb) return out;  // covariance stays NaN
     Jn.col(k) = (*pa - *pb) / (2.0 * h);
   }
@@ -301,7 +344,7 @@ bool TriangulationOptions::isValid(std::string* why) const {
     return fail("pixel_sigma_px must be finite and >= 0, got " + numberText(pixel_sigma_px));
   }
   if (!std::isfinite(min_parallax_rad) || min_parallax_rad < 0.0 ||
-      !(min_parallax_rad < 0.5 * M_PI)) {
+      !(min_parallax_rad < 0.5 * std::numbers::pi)) {
     return fail("min_parallax_rad must be in [0, pi/2), got " + numberText(min_parallax_rad));
   }
   if (max_refine_iterations < 0) {

@@ -26,7 +26,8 @@
 //    section 12.2). With P1 = [I | 0], P2 = [R | t] and normalized x_i = (u_i, v_i, 1), the
 //    4x4 system A X = 0 with rows u_i P_i^3 - P_i^1 and v_i P_i^3 - P_i^2 is solved for the
 //    homogeneous X as the right singular vector of the smallest singular value (each row
-//    scaled to unit norm first); p = X(0:2) / X(3). Minimises an algebraic error, not a
+//    scaled to unit norm first; computed as the eigenvector of the smallest eigenvalue of
+//    A^T A); p = X(0:2) / X(3). Minimises an algebraic error, not a
 //    geometric one. Same answer as cv::triangulatePoints on undistorted points.
 //  - kMidpoint: the midpoint of the shortest segment between the two rays s d1 and
 //    c + r d2: with a = d1.d1, b = d1.d2, e = d2.d2, w = -c, f = d1.w, g = d2.w and
@@ -64,7 +65,9 @@
 //    the undistorted point. J_method = dp / d(x1, y1, x2, y2) (3x4) is computed by central
 //    differences in normalized coordinates with step h = 1e-6 (about 5e-4 px for
 //    f ~ 500 px): the truncation error is O(h^2) relative (~1e-12) and the rounding error
-//    ~ eps |p| / h ~ 2e-10 relative, both far below what a covariance needs.
+//    ~ eps |p| / h ~ 2e-10 relative, both far below what a covariance needs. For kDlt the
+//    perturbed solutions come from two steps of inverse iteration started at the DLT point
+//    (error ~1e-10 relative), not from new eigendecompositions.
 //
 // Degenerate cases and what is returned (no exceptions are thrown by this file's
 // functions; every outcome is a status):
