@@ -39,7 +39,8 @@ const Input& input() {
     d.k2 = 0.01;
     const double f = 554.2562584220407;
     const lm::PinholeCamera cam(640, 480, f, f, 319.5, 239.5, d);
-    Input x{lm::StereoRig{cam, cam, Eigen::Isometry3d::Identity()}, {}, {}, {}, {}, {}, {}, {}, {}, {}};
+    Input x{
+        lm::StereoRig{cam, cam, Eigen::Isometry3d::Identity()}, {}, {}, {}, {}, {}, {}, {}, {}, {}};
     x.rig.T_left_right.translation() = Eigen::Vector3d(0.3, 0, 0);
     const Eigen::Isometry3d T_rl = x.rig.T_right_left();
     std::mt19937_64 rng(20261213);

@@ -31,8 +31,8 @@ const lm::StereoRig& nominalRig() {
 }
 
 constexpr lv::TriangulationMethod kMethods[] = {lv::TriangulationMethod::kDlt,
-                                                 lv::TriangulationMethod::kMidpoint,
-                                                 lv::TriangulationMethod::kOptimal};
+                                                lv::TriangulationMethod::kMidpoint,
+                                                lv::TriangulationMethod::kOptimal};
 
 struct Sample {
   Eigen::Vector3d p_left;
@@ -83,8 +83,8 @@ TEST(Triangulation, NoiseFreePointsAreRecoveredByEveryMethod) {
       ASSERT_EQ(r.status, lv::TriangulationStatus::kOk)
           << lv::toString(method) << " trial " << i << " seed " << linework::testing::seed();
       EXPECT_LE((r.p_left_m - s.p_left).norm(), 1e-9 * s.p_left.norm())
-          << lv::toString(method) << " trial " << i << " truth " << s.p_left.transpose()
-          << " got " << r.p_left_m.transpose();
+          << lv::toString(method) << " trial " << i << " truth " << s.p_left.transpose() << " got "
+          << r.p_left_m.transpose();
       // Reprojection of the exact point: ~1e-9 px from the undistortion tolerance.
       EXPECT_LE(r.reprojection_error_px, 1e-7) << lv::toString(method);
       EXPECT_TRUE(r.covariance_m2.allFinite()) << lv::toString(method);
@@ -139,9 +139,10 @@ TEST(Triangulation, NoisyPointsMatchPredictedCovarianceAndOptimalBeatsDlt) {
   const double rms_opt = std::sqrt(sq_opt / count), rms_dlt = std::sqrt(sq_dlt / count);
   const double rms_mid = std::sqrt(sq_mid / count);
   const double pred_opt = std::sqrt(trace_opt / count), pred_dlt = std::sqrt(trace_dlt / count);
-  std::printf("N=%d rms 3D error [mm]: optimal %.4f (predicted %.4f), dlt %.4f (predicted %.4f),"
-              " midpoint %.4f\n",
-              count, 1e3 * rms_opt, 1e3 * pred_opt, 1e3 * rms_dlt, 1e3 * pred_dlt, 1e3 * rms_mid);
+  std::printf(
+      "N=%d rms 3D error [mm]: optimal %.4f (predicted %.4f), dlt %.4f (predicted %.4f),"
+      " midpoint %.4f\n",
+      count, 1e3 * rms_opt, 1e3 * pred_opt, 1e3 * rms_dlt, 1e3 * pred_dlt, 1e3 * rms_mid);
   EXPECT_NEAR(rms_opt / pred_opt, 1.0, 0.05);
   // On this rig (parallel optical axes) a point has the same depth in both cameras, so the
   // DLT's algebraic residuals (depth times normalized residual) weight both images equally
@@ -171,8 +172,9 @@ TEST(Triangulation, OptimalBeatsDltOnVergedRig) {
   dist.k2 = 0.01;
   const lm::PinholeCamera cam(640, 480, 554.2562584220407, 554.2562584220407, 319.5, 239.5, dist);
   lm::StereoRig rig{cam, cam, Eigen::Isometry3d::Identity()};
-  rig.T_left_right.linear() = Eigen::AngleAxisd(-30.0 * std::numbers::pi / 180.0, Eigen::Vector3d::UnitY())
-                                  .toRotationMatrix();
+  rig.T_left_right.linear() =
+      Eigen::AngleAxisd(-30.0 * std::numbers::pi / 180.0, Eigen::Vector3d::UnitY())
+          .toRotationMatrix();
   rig.T_left_right.translation() = Eigen::Vector3d(0.6, 0, 0);
   auto rng = linework::testing::rng();
   const int n = std::max(2000, linework::testing::trials(4000));
@@ -231,7 +233,8 @@ TEST(Triangulation, PointBehindCameraIsReported) {
   for (const auto method : kMethods) {
     const auto r = lv::triangulate(rig, *m1, *m2, withMethod(method));
     EXPECT_EQ(r.status, lv::TriangulationStatus::kBehindCamera) << lv::toString(method);
-    EXPECT_LE((r.p_left_m - X).norm(), 1e-9) << lv::toString(method) << " " << r.p_left_m.transpose();
+    EXPECT_LE((r.p_left_m - X).norm(), 1e-9)
+        << lv::toString(method) << " " << r.p_left_m.transpose();
     EXPECT_TRUE(std::isnan(r.reprojection_error_px));
     EXPECT_TRUE(r.covariance_m2.array().isNaN().all());
   }

@@ -1,10 +1,10 @@
 // Triangulation: see the header for the math, the degenerate cases and the outputs.
 #include "linework/vision/triangulation.hpp"
 
-#include <Eigen/Geometry>
 #include <Eigen/Cholesky>
-#include <Eigen/LU>
 #include <Eigen/Eigenvalues>
+#include <Eigen/Geometry>
+#include <Eigen/LU>
 #include <cmath>
 #include <limits>
 #include <numbers>
@@ -26,11 +26,11 @@ Eigen::Matrix3d skew(const Eigen::Vector3d& v) {
 // Everything that depends on the rig only, computed once per batch.
 struct Context {
   const models::StereoRig& rig;
-  Eigen::Matrix3d R;    // R_right_left: p_right = R p_left + t.
-  Eigen::Vector3d t;    // t_right_left.
-  Eigen::Matrix3d Rt;   // R^T = R_left_right.
-  Eigen::Vector3d c;    // Right optical centre in the left frame.
-  Eigen::Matrix3d E;    // [t]x R: x2^T E x1 = 0.
+  Eigen::Matrix3d R;   // R_right_left: p_right = R p_left + t.
+  Eigen::Vector3d t;   // t_right_left.
+  Eigen::Matrix3d Rt;  // R^T = R_left_right.
+  Eigen::Vector3d c;   // Right optical centre in the left frame.
+  Eigen::Matrix3d E;   // [t]x R: x2^T E x1 = 0.
   double sin_min_parallax;
 
   Context(const models::StereoRig& r, const TriangulationOptions& options) : rig(r) {
@@ -153,8 +153,7 @@ std::optional<Eigen::Vector3d> niter2(const Context& ctx, const Eigen::Vector3d&
 
 // Raw-pixel residuals of p in both cameras (4-vector) and optionally the 4x3 Jacobian.
 bool residuals(const Context& ctx, const Eigen::Vector3d& p, const Eigen::Vector2d& m1,
-               const Eigen::Vector2d& m2, Eigen::Vector4d& r,
-               Eigen::Matrix<double, 4, 3>* J) {
+               const Eigen::Vector2d& m2, Eigen::Vector4d& r, Eigen::Matrix<double, 4, 3>* J) {
   const Eigen::Vector3d p_right = ctx.R * p + ctx.t;
   if (J) {
     const auto j1 = ctx.rig.left.projectWithJacobians(p);
@@ -262,7 +261,8 @@ TriangulatedPoint triangulateOne(const Context& ctx, const Eigen::Vector2d& m1,
 
   Eigen::Vector4d r;
   Eigen::Matrix<double, 4, 3> Jp;
-  const bool want_jp = options.compute_covariance && options.method == TriangulationMethod::kOptimal;
+  const bool want_jp =
+      options.compute_covariance && options.method == TriangulationMethod::kOptimal;
   if (!residuals(ctx, *p, m1, m2, r, want_jp ? &Jp : nullptr)) {
     // Depths are positive, so this is only a non-finite projection (overflow).
     out.status = TriangulationStatus::kBehindCamera;
@@ -313,20 +313,28 @@ TriangulatedPoint triangulateOne(const Context& ctx, const Eigen::Vector2d& m1,
 
 std::string_view toString(TriangulationMethod method) {
   switch (method) {
-    case TriangulationMethod::kDlt: return "dlt";
-    case TriangulationMethod::kMidpoint: return "midpoint";
-    case TriangulationMethod::kOptimal: return "optimal";
+    case TriangulationMethod::kDlt:
+      return "dlt";
+    case TriangulationMethod::kMidpoint:
+      return "midpoint";
+    case TriangulationMethod::kOptimal:
+      return "optimal";
   }
   return "unknown";
 }
 
 std::string_view toString(TriangulationStatus status) {
   switch (status) {
-    case TriangulationStatus::kOk: return "ok";
-    case TriangulationStatus::kParallelRays: return "parallel rays";
-    case TriangulationStatus::kBehindCamera: return "behind camera";
-    case TriangulationStatus::kUndistortFailed: return "undistortion failed";
-    case TriangulationStatus::kInvalidInput: return "invalid input";
+    case TriangulationStatus::kOk:
+      return "ok";
+    case TriangulationStatus::kParallelRays:
+      return "parallel rays";
+    case TriangulationStatus::kBehindCamera:
+      return "behind camera";
+    case TriangulationStatus::kUndistortFailed:
+      return "undistortion failed";
+    case TriangulationStatus::kInvalidInput:
+      return "invalid input";
   }
   return "unknown";
 }
@@ -377,7 +385,8 @@ void triangulateBatch(const models::StereoRig& rig, std::span<const Eigen::Vecto
   }
 }
 
-void triangulateBatch(const models::StereoRig& rig, std::span<const Eigen::Vector2d> pixels_left_raw,
+void triangulateBatch(const models::StereoRig& rig,
+                      std::span<const Eigen::Vector2d> pixels_left_raw,
                       std::span<const Eigen::Vector2d> pixels_right_raw,
                       const TriangulationOptions& options, std::vector<TriangulatedPoint>& out) {
   const std::size_t n = std::max(pixels_left_raw.size(), pixels_right_raw.size());

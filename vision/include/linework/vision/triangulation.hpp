@@ -171,7 +171,8 @@ void triangulateBatch(const models::StereoRig& rig, std::span<const Eigen::Vecto
 
 /// Same, with the left and right pixels in two sequences of equal length; if the lengths
 /// differ every result is kInvalidInput (out sized to the longer one).
-void triangulateBatch(const models::StereoRig& rig, std::span<const Eigen::Vector2d> pixels_left_raw,
+void triangulateBatch(const models::StereoRig& rig,
+                      std::span<const Eigen::Vector2d> pixels_left_raw,
                       std::span<const Eigen::Vector2d> pixels_right_raw,
                       const TriangulationOptions& options, std::vector<TriangulatedPoint>& out);
 
