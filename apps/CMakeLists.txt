@@ -5,10 +5,11 @@ add_executable(linework
   src/models_commands.cpp
   src/inspect_command.cpp
   src/render_command.cpp
-  src/dataset_commands.cpp)
+  src/dataset_commands.cpp
+  src/triangulate_command.cpp)
 # opencv_imgcodecs: `linework render` writes its PNG with cv::imwrite.
 target_link_libraries(linework PRIVATE linework::models linework::calibration linework::sim
-                      linework::datasets
+                      linework::datasets linework::vision
                       CLI11::CLI11 opencv_core opencv_imgcodecs)
 target_compile_definitions(linework PRIVATE LINEWORK_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 target_compile_options(linework PRIVATE -Wall -Wextra)

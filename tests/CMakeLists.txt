@@ -7,7 +7,7 @@ linework_add_test(models_mesh_test SOURCES models/mesh_test.cpp DEPS linework::m
 linework_add_test(calibration_file_test SOURCES calibration/calibration_file_test.cpp
                   DEPS linework::calibration LABELS calibration)
 linework_add_test(agents_message_test SOURCES agents/message_test.cpp DEPS linework::agents LABELS agents)
-linework_add_test(apps_cli_test SOURCES apps/cli_test.cpp LABELS apps)
+linework_add_test(apps_cli_test SOURCES apps/cli_test.cpp DEPS linework::calibration LABELS apps)
 target_compile_definitions(apps_cli_test PRIVATE LINEWORK_EXE="$<TARGET_FILE:linework>")
 add_dependencies(apps_cli_test linework)
 linework_add_test(sim_world_test SOURCES sim/world_test.cpp DEPS linework::sim LABELS sim)

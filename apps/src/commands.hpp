@@ -63,4 +63,15 @@ int datasetSynth(const SynthArgs& args);
 /// `linework dataset show DIR`: validate a dataset and summarise it.
 int datasetShow(const std::string& dir, bool decode_images);
 
+struct TriangulateArgs {
+  std::string calib_file;
+  std::string pixels_file;
+  std::string out_file;
+  std::string method = "optimal";
+  double sigma_px = 0.5;
+};
+/// `linework triangulate`: raw pixel pairs to points with covariance. Exit 1 when a
+/// pair could not be triangulated (its line says why).
+int triangulate(const TriangulateArgs& args);
+
 }  // namespace linework::apps

@@ -103,6 +103,20 @@ int main(int argc, char** argv) {
   dataset_show->add_option("DIR", dataset_dir, "Dataset folder")->required();
   dataset_show->add_flag("--decode", decode_images, "Decode every image too");
 
+  apps::TriangulateArgs tri_args;
+  CLI::App* tri = app.add_subcommand(
+      "triangulate", "Triangulate raw pixel pairs of a calibrated stereo pair, with covariance");
+  tri->add_option("--calib", tri_args.calib_file, "Stereo calibration (OpenCV FileStorage)")
+      ->required();
+  tri->add_option("--pixels", tri_args.pixels_file, "CSV: u_left,v_left,u_right,v_right (raw px)")
+      ->required();
+  tri->add_option("--out", tri_args.out_file, "CSV to write: x,y,z (m), covariance, error")
+      ->required();
+  tri->add_option("--method", tri_args.method, "optimal, dlt or midpoint")->capture_default_str();
+  tri->add_option("--sigma", tri_args.sigma_px, "Pixel noise for the covariance, px")
+      ->check(CLI::NonNegativeNumber)
+      ->capture_default_str();
+
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
@@ -116,6 +130,7 @@ int main(int argc, char** argv) {
     if (inspect->parsed()) return apps::inspect(inspect_args);
     if (render->parsed()) return apps::render(render_args);
     if (synth->parsed()) return apps::datasetSynth(synth_args);
+    if (tri->parsed()) return apps::triangulate(tri_args);
     if (dataset_show->parsed()) return apps::datasetShow(dataset_dir, decode_images);
   } catch (const linework::models::ParseError& e) {
     std::cerr << e.what() << "\n";

@@ -7,7 +7,11 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <sstream>
 #include <string>
+#include <vector>
+
+#include <linework/calibration/calibration_file.hpp>
 
 namespace {
 
@@ -130,4 +134,51 @@ TEST(Cli, DatasetSynthThenShow) {
   EXPECT_EQ(bad.status, 2);
   EXPECT_EQ(bad.output, (dir / "left" / "dataset.yaml").string() +
                             ": no dataset.yaml: not a Linework dataset\n");
+}
+
+TEST(Cli, TriangulateRecoversProjectedPointsAndNamesBadLines) {
+  const std::string calib = "models/robots/lw6_boom/stereo.yaml";
+  const auto rig = linework::calibration::readStereoCalibration(calib).rig;
+  // Points about 1-2 m in front of the left camera, projected exactly (no noise).
+  const std::vector<Eigen::Vector3d> truth = {
+      {0.05, -0.02, 1.2}, {-0.2, 0.1, 1.6}, {0.3, 0.05, 2.0}, {0.0, 0.0, 1.0}};
+  std::ostringstream csv;
+  csv.precision(17);
+  csv << "u_left,v_left,u_right,v_right\n";
+  for (const auto& p : truth) {
+    const auto l = rig.left.project(p);
+    const auto r = rig.right.project(rig.T_right_left() * p);
+    ASSERT_TRUE(l && r);
+    csv << l->x() << "," << l->y() << "," << r->x() << "," << r->y() << "\n";
+  }
+  const std::string pixels = tempFile("pairs.csv", csv.str());
+  const std::string out = tempFile("points.csv", "");
+  const CommandResult r =
+      run("triangulate --calib " + calib + " --pixels " + pixels + " --out " + out);
+  ASSERT_EQ(r.status, 0) << r.output;
+  std::ifstream in(out);
+  std::string line;
+  std::getline(in, line);
+  EXPECT_EQ(line, "x_m,y_m,z_m,cov_xx,cov_xy,cov_xz,cov_yy,cov_yz,cov_zz,reprojection_px,status");
+  for (const auto& p : truth) {
+    ASSERT_TRUE(std::getline(in, line));
+    double v[10];
+    char status[32] = {};
+    ASSERT_EQ(std::sscanf(line.c_str(), "%lf,%lf,%lf,%lf,%lf,%lf,%lf,%lf,%lf,%lf,%31s", &v[0],
+                          &v[1], &v[2], &v[3], &v[4], &v[5], &v[6], &v[7], &v[8], &v[9], status),
+              11)
+        << line;
+    // Exact projections printed with 17 digits: the triangulation is exact to the
+    // undistortion tolerance (1e-9 px, about 2e-12 rad at f = 554 px), i.e. nm at 2 m.
+    EXPECT_LT((Eigen::Vector3d(v[0], v[1], v[2]) - p).norm(), 1e-8) << line;
+    EXPECT_GT(v[8], 0.0) << "cov_zz is positive";
+    EXPECT_LT(v[9], 1e-6) << "reprojection error";
+    EXPECT_STREQ(status, "ok");
+  }
+  const std::string bad = tempFile("bad.csv", "1,2,3,4\n1,2,x,4\n");
+  const CommandResult b =
+      run("triangulate --calib " + calib + " --pixels " + bad + " --out " + out);
+  EXPECT_EQ(b.status, 2);
+  EXPECT_EQ(b.output,
+            bad + ":2: expected u_left,v_left,u_right,v_right (four numbers), got '1,2,x,4'\n");
 }
