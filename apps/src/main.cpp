@@ -10,6 +10,14 @@
 namespace {
 constexpr const char* kDefaultRobot = "models/robots/lw6_boom/robot.yaml";
 constexpr const char* kDefaultScene = "models/scenes/pole_crossarm/environment.yaml";
+// --robot and --scene, defaulting to the bundled Robot DB and Environment DB.
+void addRobotAndScene(CLI::App* command, std::string& robot_file, std::string& scene_file) {
+  robot_file = linework::apps::dataFile(kDefaultRobot);
+  scene_file = linework::apps::dataFile(kDefaultScene);
+  command->add_option("--robot", robot_file, "Robot DB")->capture_default_str();
+  command->add_option("--scene", scene_file, "Environment DB")->capture_default_str();
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -41,22 +49,16 @@ int main(int argc, char** argv) {
   import->add_flag("--overwrite", import_args.overwrite, "Replace files that exist");
 
   apps::InspectArgs inspect_args;
-  inspect_args.robot_file = apps::dataFile(kDefaultRobot);
-  inspect_args.scene_file = apps::dataFile(kDefaultScene);
   CLI::App* inspect = app.add_subcommand(
       "inspect", "Load robot, scene and stereo calibration together; locate the target feature");
-  inspect->add_option("--robot", inspect_args.robot_file, "Robot DB")->capture_default_str();
-  inspect->add_option("--scene", inspect_args.scene_file, "Environment DB")->capture_default_str();
+  addRobotAndScene(inspect, inspect_args.robot_file, inspect_args.scene_file);
   inspect->add_option("--feature", inspect_args.feature, "Feature to locate")
       ->capture_default_str();
 
   apps::RenderArgs render_args;
-  render_args.robot_file = apps::dataFile(kDefaultRobot);
-  render_args.scene_file = apps::dataFile(kDefaultScene);
   CLI::App* render = app.add_subcommand(
       "render", "Render the simulated robot and scene from a virtual viewpoint into a PNG");
-  render->add_option("--robot", render_args.robot_file, "Robot DB")->capture_default_str();
-  render->add_option("--scene", render_args.scene_file, "Environment DB")->capture_default_str();
+  addRobotAndScene(render, render_args.robot_file, render_args.scene_file);
   render->add_option("--view", render_args.view,
                      "Named view: overview (default; arm, pole and crossarm), left, right "
                      "(the stereo cameras, with their calibration)");
@@ -74,12 +76,9 @@ int main(int argc, char** argv) {
   CLI::App* dataset = app.add_subcommand("dataset", "Datasets: synthesise, show");
   dataset->require_subcommand(1);
   apps::SynthArgs synth_args;
-  synth_args.robot_file = apps::dataFile(kDefaultRobot);
-  synth_args.scene_file = apps::dataFile(kDefaultScene);
   CLI::App* synth = dataset->add_subcommand(
       "synth", "Simulate a joint trajectory, render the stereo pair, write a dataset with truth");
-  synth->add_option("--robot", synth_args.robot_file, "Robot DB")->capture_default_str();
-  synth->add_option("--scene", synth_args.scene_file, "Environment DB")->capture_default_str();
+  addRobotAndScene(synth, synth_args.robot_file, synth_args.scene_file);
   synth->add_option("--trajectory", synth_args.trajectory_file,
                     "CSV of waypoints: time_s,<joint>... (rad, m)");
   synth->add_option("--sweep", synth_args.sweep, "Named sweep: default");

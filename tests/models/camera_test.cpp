@@ -45,6 +45,12 @@ lm::PinholeCamera randomCamera(std::mt19937_64& rng, int trial) {
                            239.5 + uniform(rng, -15, 15), d);
 }
 
+// A point 0.2-30 m in front of the camera within a +-45 x +-39 deg cone.
+Eigen::Vector3d randomPointInFront(std::mt19937_64& rng) {
+  const Eigen::Vector2d normalized(uniform(rng, -1.0, 1.0), uniform(rng, -0.8, 0.8));
+  return uniform(rng, 0.2, 30.0) * normalized.homogeneous();
+}
+
 Eigen::Vector2d randomPixelInImage(std::mt19937_64& rng, const lm::PinholeCamera& cam) {
   return {uniform(rng, -0.5, cam.width() - 0.5), uniform(rng, -0.5, cam.height() - 0.5)};
 }
@@ -186,8 +192,7 @@ TEST(PinholeCamera, PointJacobianMatchesCentralDifferences) {
   auto rng = linework::testing::rng(11);
   for (int i = 0, n = trials(10000); i < n; ++i) {
     const auto cam = randomCamera(rng, i);
-    const Eigen::Vector2d normalized(uniform(rng, -1.0, 1.0), uniform(rng, -0.8, 0.8));
-    const Eigen::Vector3d p_cam = uniform(rng, 0.2, 30.0) * normalized.homogeneous();
+    const Eigen::Vector3d p_cam = randomPointInFront(rng);
     const auto jac = cam.projectWithJacobians(p_cam);
     ASSERT_TRUE(jac.has_value());
     ASSERT_EQ(jac->pixel, *cam.project(p_cam));
@@ -215,8 +220,7 @@ TEST(PinholeCamera, IntrinsicJacobianMatchesCentralDifferences) {
   auto rng = linework::testing::rng(13);
   for (int i = 0, n = trials(10000); i < n; ++i) {
     const auto cam = randomCamera(rng, i);
-    const Eigen::Vector2d normalized(uniform(rng, -1.0, 1.0), uniform(rng, -0.8, 0.8));
-    const Eigen::Vector3d p_cam = uniform(rng, 0.2, 30.0) * normalized.homogeneous();
+    const Eigen::Vector3d p_cam = randomPointInFront(rng);
     const auto jac = cam.projectWithJacobians(p_cam);
     ASSERT_TRUE(jac.has_value());
     const auto theta = cam.intrinsics();
