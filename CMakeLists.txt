@@ -30,11 +30,33 @@ find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 find_package(yaml-cpp REQUIRED)
 find_package(orocos_kdl REQUIRED)
 find_package(assimp REQUIRED)
-find_package(OpenCV 4 REQUIRED COMPONENTS core calib3d imgproc imgcodecs)
+find_package(OpenCV 4 REQUIRED COMPONENTS core calib3d imgproc imgcodecs features2d highgui video aruco)
 find_package(CLI11 REQUIRED)
 find_package(mujoco 2.2 REQUIRED)
 find_package(OpenGL REQUIRED COMPONENTS OpenGL EGL)
 find_package(apriltag REQUIRED)
+find_package(Ceres 2 REQUIRED)
+# VISPConfig.cmake overwrites CMAKE_CXX_STANDARD (17) and appends -fopenmp, -fPIC and
+# coverage flags to the global CMAKE_CXX_FLAGS*; keep ours.
+foreach(var CMAKE_CXX_STANDARD CMAKE_CXX_STANDARD_REQUIRED CMAKE_CXX_EXTENSIONS CMAKE_CXX_FLAGS
+            CMAKE_CXX_FLAGS_DEBUG CMAKE_CXX_FLAGS_RELEASE)
+  set(linework_saved_${var} "${${var}}")
+endforeach()
+find_package(VISP 3.5 REQUIRED COMPONENTS core vision mbt me klt vs visual_features detection)
+foreach(var CMAKE_CXX_STANDARD CMAKE_CXX_STANDARD_REQUIRED CMAKE_CXX_EXTENSIONS CMAKE_CXX_FLAGS
+            CMAKE_CXX_FLAGS_DEBUG CMAKE_CXX_FLAGS_RELEASE)
+  set(${var} "${linework_saved_${var}}")
+endforeach()
+# PCL without find_package(PCL): Debian 12's PCLConfig pulls in VTK, whose exported
+# targets need MPI::MPI_C, which fails to configure. vision/ needs only these libraries.
+find_path(LINEWORK_PCL_INCLUDE_DIR pcl/point_cloud.h PATH_SUFFIXES pcl-1.13 pcl-1.12 REQUIRED)
+add_library(linework_pcl INTERFACE IMPORTED)
+target_include_directories(linework_pcl SYSTEM INTERFACE ${LINEWORK_PCL_INCLUDE_DIR})
+foreach(component common kdtree search registration features filters sample_consensus)
+  find_library(LINEWORK_PCL_${component} pcl_${component} REQUIRED)
+  target_link_libraries(linework_pcl INTERFACE ${LINEWORK_PCL_${component}})
+endforeach()
+find_package(cppzmq REQUIRED)
 
 if(LINEWORK_BUILD_TESTS)
   enable_testing()
@@ -47,6 +69,8 @@ add_subdirectory(calibration)
 add_subdirectory(vision)
 add_subdirectory(datasets)
 add_subdirectory(sim)
+add_subdirectory(servo)
+add_subdirectory(tasks)
 add_subdirectory(agents)
 add_subdirectory(apps)
 

@@ -6,10 +6,16 @@ add_executable(linework
   src/inspect_command.cpp
   src/render_command.cpp
   src/dataset_commands.cpp
-  src/triangulate_command.cpp)
+  src/triangulate_command.cpp
+  src/command_set.cpp
+  src/calibrate_command.cpp
+  src/calibrate_handeye_command.cpp
+  src/find_command.cpp
+  src/track_command.cpp
+  src/tasks_command.cpp)
 # opencv_imgcodecs: `linework render` writes its PNG with cv::imwrite.
 target_link_libraries(linework PRIVATE linework::models linework::calibration linework::sim
-                      linework::datasets linework::vision
+                      linework::datasets linework::vision linework::servo linework::tasks
                       CLI11::CLI11 opencv_core opencv_imgcodecs)
 target_compile_definitions(linework PRIVATE LINEWORK_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 target_compile_options(linework PRIVATE -Wall -Wextra)

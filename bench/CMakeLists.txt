@@ -15,3 +15,33 @@ target_include_directories(sim_physics_bench PRIVATE ${PROJECT_SOURCE_DIR}/tests
 add_executable(vision_triangulation_bench vision_triangulation_bench.cpp)
 target_link_libraries(vision_triangulation_bench PRIVATE linework::vision opencv_core opencv_calib3d
                       benchmark::benchmark)
+
+# Jerk-limited trajectory: microseconds per DoF, limits and final state over random cases.
+add_executable(servo_trajectory_bench servo_trajectory_bench.cpp)
+target_link_libraries(servo_trajectory_bench PRIVATE linework::servo benchmark::benchmark)
+target_include_directories(servo_trajectory_bench PRIVATE ${PROJECT_SOURCE_DIR}/tests)
+
+# IK success rate and time on 10 000 random reachable poses (numerical, analytic, KDL NR_JL alone).
+add_executable(servo_ik_bench servo_ik_bench.cpp)
+target_link_libraries(servo_ik_bench PRIVATE linework::servo benchmark::benchmark)
+target_include_directories(servo_ik_bench PRIVATE ${PROJECT_SOURCE_DIR}/tests)
+
+# MoveP in simulation: final position and attitude error.
+add_executable(servo_move_p_bench servo_move_p_bench.cpp)
+target_link_libraries(servo_move_p_bench PRIVATE linework::servo linework::sim benchmark::benchmark)
+target_include_directories(servo_move_p_bench PRIVATE ${PROJECT_SOURCE_DIR}/tests)
+
+# Stereo calibration RMS and time against cv::stereoCalibrate on the same detections.
+add_executable(calibration_stereo_bench calibration_stereo_bench.cpp)
+target_link_libraries(calibration_stereo_bench PRIVATE linework::calibration linework::sim benchmark::benchmark)
+target_include_directories(calibration_stereo_bench PRIVATE ${PROJECT_SOURCE_DIR}/tests)
+
+# Find accuracy in simulation over seeded trials: hole-centre error and covariance consistency.
+add_executable(vision_find_bench vision_find_bench.cpp)
+target_link_libraries(vision_find_bench PRIVATE linework::vision linework::sim benchmark::benchmark)
+target_include_directories(vision_find_bench PRIVATE ${PROJECT_SOURCE_DIR}/tests)
+
+# Model-based tracking: milliseconds per frame, mono and stereo.
+add_executable(vision_tracker_bench vision_tracker_bench.cpp)
+target_link_libraries(vision_tracker_bench PRIVATE linework::vision linework::sim benchmark::benchmark)
+target_include_directories(vision_tracker_bench PRIVATE ${PROJECT_SOURCE_DIR}/tests)

@@ -1,6 +1,18 @@
-# calibration/: calibration files now; mono/stereo/hand-eye calibration later.
+# calibration/: calibration files, targets and their detection, mono and stereo
+# calibration (OpenCV initialisation, Ceres refinement), rectification, hand-eye,
+# export to ViSP and ROS. OpenCV, Ceres and ViSP stay private.
 linework_add_module(calibration
   SOURCES
     src/calibration_file.cpp
+    # targets, mono and stereo calibration, report
+    src/targets.cpp
+    src/stereo_calibration.cpp
+    src/calibration_report.cpp
+    # rectification, hand-eye, export/import
+    src/rectification.cpp
+    src/hand_eye.cpp
+    src/camera_export.cpp
   PUBLIC_DEPS linework::models
-  PRIVATE_DEPS opencv_core opencv_calib3d)
+  PRIVATE_DEPS opencv_core opencv_calib3d opencv_imgproc opencv_imgcodecs Ceres::ceres
+               apriltag::apriltag ${VISP_LIBRARIES})
+target_include_directories(linework_calibration SYSTEM PRIVATE ${VISP_INCLUDE_DIRS})

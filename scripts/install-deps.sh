@@ -12,14 +12,17 @@ packages=(
   libgtest-dev libgmock-dev libbenchmark-dev
   # models/: geometry, DB files, kinematics, CAD import
   libeigen3-dev libyaml-cpp-dev liborocos-kdl-dev libassimp-dev
-  # calibration/: calibration files (OpenCV FileStorage), later calibration itself
-  libopencv-dev
+  # calibration/ and vision/: OpenCV primitives, Ceres refinement, ViSP tracker and
+  # servo, PCL point clouds
+  libopencv-dev libceres-dev libvisp-dev libpcl-dev
   # sim/: MuJoCo physics, headless OpenGL through EGL (Mesa llvmpipe without a GPU),
   # AprilTag bitmaps for calibration targets
   libmujoco-dev libegl-dev libegl-mesa0 libgl1-mesa-dri libgl-dev libopengl-dev libapriltag-dev
   libqhull-dev  # mujocoConfig.cmake names /usr/include/libqhull_r
-  # apps/ and logging
-  libcli11-dev libspdlog-dev libfmt-dev nlohmann-json3-dev
+  # agents/: ZeroMQ bus
+  cppzmq-dev
+  # apps/, logging, report plots
+  libcli11-dev libspdlog-dev libfmt-dev nlohmann-json3-dev gnuplot-nox
 )
 
 if [ "$(id -u)" -eq 0 ]; then

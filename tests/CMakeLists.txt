@@ -20,3 +20,35 @@ linework_add_test(sim_synth_test SOURCES sim/synth_test.cpp DEPS linework::sim l
                   LABELS sim)
 linework_add_test(vision_triangulation_test SOURCES vision/triangulation_test.cpp
                   DEPS linework::vision linework::calibration LABELS vision)
+linework_add_test(servo_trajectory_test SOURCES servo/trajectory_test.cpp
+                  DEPS linework::servo LABELS servo)
+linework_add_test(servo_cartesian_trajectory_test SOURCES servo/cartesian_trajectory_test.cpp
+                  DEPS linework::servo LABELS servo)
+linework_add_test(servo_ik_test SOURCES servo/ik_test.cpp
+                  DEPS linework::servo LABELS servo)
+linework_add_test(servo_arm_controller_test SOURCES servo/arm_controller_test.cpp
+                  DEPS linework::servo linework::sim LABELS servo)
+linework_add_test(servo_move_p_test SOURCES servo/move_p_test.cpp
+                  DEPS linework::servo linework::sim LABELS servo)
+linework_add_test(calibration_targets_test SOURCES calibration/targets_test.cpp
+                  DEPS linework::calibration linework::sim LABELS calibration)
+linework_add_test(calibration_stereo_test SOURCES calibration/stereo_calibration_test.cpp
+                  DEPS linework::calibration linework::sim LABELS calibration)
+linework_add_test(calibration_hand_eye_test SOURCES calibration/hand_eye_test.cpp
+                  DEPS linework::calibration linework::sim LABELS calibration)
+linework_add_test(calibration_export_test SOURCES calibration/camera_export_test.cpp
+                  DEPS linework::calibration LABELS calibration)
+linework_add_test(vision_hole_detection_test SOURCES vision/hole_detection_test.cpp
+                  DEPS linework::vision linework::sim LABELS vision)
+linework_add_test(vision_find_test SOURCES vision/find_test.cpp
+                  DEPS linework::vision linework::sim LABELS vision)
+linework_add_test(vision_tracker_test SOURCES vision/tracker_test.cpp
+                  DEPS linework::vision linework::sim LABELS vision)
+linework_add_test(vision_apriltag_test SOURCES vision/apriltag_test.cpp
+                  DEPS linework::vision linework::sim LABELS vision)
+linework_add_test(tasks_sheet_test SOURCES tasks/sheet_test.cpp
+                  DEPS linework::tasks LABELS tasks)
+linework_add_test(tasks_registry_test SOURCES tasks/registry_test.cpp
+                  DEPS linework::tasks LABELS tasks)
+linework_add_test(tasks_planner_test SOURCES tasks/planner_test.cpp
+                  DEPS linework::tasks LABELS tasks)

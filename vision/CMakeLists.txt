@@ -1,2 +1,17 @@
-# vision/: triangulation with covariance now; feature detection and tracking later.
-linework_add_module(vision SOURCES src/triangulation.cpp PUBLIC_DEPS linework::models PRIVATE_DEPS opencv_core opencv_calib3d)
+# vision/: triangulation with covariance, hole detection and Find, AprilTag poses,
+# model-based frame overlay tracking (ViSP). OpenCV, ViSP and PCL stay private.
+linework_add_module(vision
+  SOURCES
+    src/triangulation.cpp
+    src/tracked.cpp
+    # Find: hole detection, triangulated hole centre and axis
+    src/hole_detection.cpp
+    src/find.cpp
+    # model-based tracking, AprilTag poses, overlays
+    src/tracker.cpp
+    src/apriltag.cpp
+    src/overlay.cpp
+  PUBLIC_DEPS linework::models linework::calibration
+  PRIVATE_DEPS opencv_core opencv_calib3d opencv_imgproc opencv_imgcodecs ${VISP_LIBRARIES}
+               apriltag::apriltag linework_pcl)
+target_include_directories(linework_vision SYSTEM PRIVATE ${VISP_INCLUDE_DIRS})

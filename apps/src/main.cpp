@@ -4,6 +4,7 @@
 
 #include <linework/models/errors.hpp>
 
+#include "command_set.hpp"
 #include "commands.hpp"
 #include "data_paths.hpp"
 
@@ -116,6 +117,16 @@ int main(int argc, char** argv) {
       ->check(CLI::NonNegativeNumber)
       ->capture_default_str();
 
+  apps::CommandSet commands;
+  CLI::App* calibrate =
+      app.add_subcommand("calibrate", "Calibrate cameras: mono, stereo, hand-eye; convert files");
+  calibrate->require_subcommand(1);
+  apps::addCalibrateCommands(*calibrate, commands);
+  apps::addHandEyeCommands(*calibrate, commands);
+  apps::addFindCommand(app, commands);
+  apps::addTrackCommand(app, commands);
+  apps::addTasksCommands(app, commands);
+
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
@@ -131,6 +142,7 @@ int main(int argc, char** argv) {
     if (synth->parsed()) return apps::datasetSynth(synth_args);
     if (tri->parsed()) return apps::triangulate(tri_args);
     if (dataset_show->parsed()) return apps::datasetShow(dataset_dir, decode_images);
+    if (const auto status = commands.runParsed()) return *status;
   } catch (const linework::models::ParseError& e) {
     std::cerr << e.what() << "\n";
     return 2;
