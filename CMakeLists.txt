@@ -36,6 +36,7 @@ find_package(mujoco 2.2 REQUIRED)
 find_package(OpenGL REQUIRED COMPONENTS OpenGL EGL)
 find_package(apriltag REQUIRED)
 find_package(Ceres 2 REQUIRED)
+find_package(nlohmann_json 3 REQUIRED)
 # VISPConfig.cmake overwrites CMAKE_CXX_STANDARD (17) and appends -fopenmp, -fPIC and
 # coverage flags to the global CMAKE_CXX_FLAGS*; keep ours.
 foreach(var CMAKE_CXX_STANDARD CMAKE_CXX_STANDARD_REQUIRED CMAKE_CXX_EXTENSIONS CMAKE_CXX_FLAGS
@@ -57,6 +58,7 @@ foreach(component common kdtree search registration features filters sample_cons
   target_link_libraries(linework_pcl INTERFACE ${LINEWORK_PCL_${component}})
 endforeach()
 find_package(cppzmq REQUIRED)
+find_package(spdlog REQUIRED)
 
 if(LINEWORK_BUILD_TESTS)
   enable_testing()

@@ -1,5 +1,10 @@
-# agents/: the paper's message format now; the bus and the eight agents later.
+# agents/: the paper's message format, the ZeroMQ bus (broker, links, heartbeats), the
+# agent main loop; the eight agents later. ZeroMQ stays private.
 linework_add_module(agents
   SOURCES
     src/message.cpp
-  PUBLIC_DEPS linework::models)
+    src/bus.cpp
+    src/agent.cpp
+    src/bus_dispatcher.cpp
+  PUBLIC_DEPS linework::models linework::tasks
+  PRIVATE_DEPS cppzmq)

@@ -23,7 +23,7 @@ target_include_directories(servo_trajectory_bench PRIVATE ${PROJECT_SOURCE_DIR}/
 
 # IK success rate and time on 10 000 random reachable poses (numerical, analytic, KDL NR_JL alone).
 add_executable(servo_ik_bench servo_ik_bench.cpp)
-target_link_libraries(servo_ik_bench PRIVATE linework::servo benchmark::benchmark)
+target_link_libraries(servo_ik_bench PRIVATE linework::servo orocos-kdl benchmark::benchmark)
 target_include_directories(servo_ik_bench PRIVATE ${PROJECT_SOURCE_DIR}/tests)
 
 # MoveP in simulation: final position and attitude error.
@@ -43,5 +43,12 @@ target_include_directories(vision_find_bench PRIVATE ${PROJECT_SOURCE_DIR}/tests
 
 # Model-based tracking: milliseconds per frame, mono and stereo.
 add_executable(vision_tracker_bench vision_tracker_bench.cpp)
-target_link_libraries(vision_tracker_bench PRIVATE linework::vision linework::sim benchmark::benchmark)
+target_link_libraries(vision_tracker_bench PRIVATE linework::vision linework::sim linework::datasets
+                      linework::calibration benchmark::benchmark)
 target_include_directories(vision_tracker_bench PRIVATE ${PROJECT_SOURCE_DIR}/tests)
+target_compile_definitions(vision_tracker_bench PRIVATE LINEWORK_BENCH_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+
+# Bus round trip (request -> ack -> result through the broker), inproc and loopback TCP,
+# against a bare ZeroMQ REQ/REP round trip on loopback TCP.
+add_executable(agents_bus_bench agents_bus_bench.cpp)
+target_link_libraries(agents_bus_bench PRIVATE linework::agents cppzmq benchmark::benchmark)

@@ -23,17 +23,22 @@ function(linework_add_module name)
   install(DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR}/include/ DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
 endfunction()
 
-# linework_add_test(<name> SOURCES ... [DEPS ...] [LABELS ...])
+# linework_add_test(<name> SOURCES ... [DEPS ...] [LABELS ...] [RUNS_CLI])
 # One GoogleTest executable; its tests are discovered when ctest runs (so the build
 # does not execute them) and run with the source tree as working directory, so
-# tests can open bundled data as models/robots/... .
+# tests can open bundled data as models/robots/... . RUNS_CLI: the test runs the
+# `linework` executable (path in LINEWORK_EXE; see tests/support/cli.hpp).
 function(linework_add_test name)
-  cmake_parse_arguments(ARG "" "" "SOURCES;DEPS;LABELS" ${ARGN})
+  cmake_parse_arguments(ARG "RUNS_CLI" "" "SOURCES;DEPS;LABELS" ${ARGN})
   add_executable(${name} ${ARG_SOURCES})
   target_link_libraries(${name} PRIVATE ${ARG_DEPS} GTest::gtest GTest::gtest_main)
   target_include_directories(${name} PRIVATE ${PROJECT_SOURCE_DIR}/tests)
   target_compile_options(${name} PRIVATE -Wall -Wextra)
   target_compile_definitions(${name} PRIVATE LINEWORK_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+  if(ARG_RUNS_CLI)
+    target_compile_definitions(${name} PRIVATE LINEWORK_EXE="$<TARGET_FILE:linework>")
+    add_dependencies(${name} linework)
+  endif()
   include(GoogleTest)
   gtest_discover_tests(${name} WORKING_DIRECTORY ${PROJECT_SOURCE_DIR}
                        DISCOVERY_MODE PRE_TEST PROPERTIES LABELS "${ARG_LABELS}")

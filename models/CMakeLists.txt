@@ -12,5 +12,6 @@ linework_add_module(models
     src/mesh_io.cpp
     src/db.cpp
     src/hardware.cpp
+    src/log.cpp
   PUBLIC_DEPS Eigen3::Eigen
-  PRIVATE_DEPS yaml-cpp orocos-kdl assimp::assimp)
+  PRIVATE_DEPS yaml-cpp orocos-kdl assimp::assimp spdlog::spdlog)

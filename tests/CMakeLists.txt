@@ -7,13 +7,19 @@ linework_add_test(models_mesh_test SOURCES models/mesh_test.cpp DEPS linework::m
 linework_add_test(calibration_file_test SOURCES calibration/calibration_file_test.cpp
                   DEPS linework::calibration LABELS calibration)
 linework_add_test(agents_message_test SOURCES agents/message_test.cpp DEPS linework::agents LABELS agents)
-linework_add_test(apps_cli_test SOURCES apps/cli_test.cpp DEPS linework::calibration LABELS apps)
-target_compile_definitions(apps_cli_test PRIVATE LINEWORK_EXE="$<TARGET_FILE:linework>")
-add_dependencies(apps_cli_test linework)
+linework_add_test(agents_bus_test SOURCES agents/bus_test.cpp DEPS linework::agents LABELS agents)
+linework_add_test(agents_bus_dispatcher_test SOURCES agents/bus_dispatcher_test.cpp DEPS linework::agents
+                  LABELS agents)
+linework_add_test(apps_cli_test SOURCES apps/cli_test.cpp DEPS linework::calibration LABELS apps RUNS_CLI)
+linework_add_test(apps_track_cli_test SOURCES apps/track_cli_test.cpp DEPS linework::vision linework::models
+                  LABELS apps RUNS_CLI)
+linework_add_test(apps_calibrate_cli_test SOURCES apps/calibrate_cli_test.cpp
+                  DEPS linework::calibration linework::sim nlohmann_json::nlohmann_json LABELS apps RUNS_CLI)
 linework_add_test(sim_world_test SOURCES sim/world_test.cpp DEPS linework::sim LABELS sim)
 linework_add_test(sim_render_test SOURCES sim/render_test.cpp DEPS linework::sim LABELS sim)
 linework_add_test(sim_perturbation_test SOURCES sim/perturbation_test.cpp DEPS linework::sim LABELS sim)
-linework_add_test(sim_targets_test SOURCES sim/targets_test.cpp DEPS linework::sim LABELS sim)
+linework_add_test(sim_targets_test SOURCES sim/targets_test.cpp DEPS linework::sim linework::calibration
+                  LABELS sim)
 linework_add_test(datasets_dataset_test SOURCES datasets/dataset_test.cpp DEPS linework::datasets
                   LABELS datasets)
 linework_add_test(sim_synth_test SOURCES sim/synth_test.cpp DEPS linework::sim linework::datasets
@@ -31,24 +37,37 @@ linework_add_test(servo_arm_controller_test SOURCES servo/arm_controller_test.cp
 linework_add_test(servo_move_p_test SOURCES servo/move_p_test.cpp
                   DEPS linework::servo linework::sim LABELS servo)
 linework_add_test(calibration_targets_test SOURCES calibration/targets_test.cpp
-                  DEPS linework::calibration linework::sim LABELS calibration)
+                  DEPS linework::calibration linework::sim opencv_core opencv_aruco LABELS calibration)
 linework_add_test(calibration_stereo_test SOURCES calibration/stereo_calibration_test.cpp
                   DEPS linework::calibration linework::sim LABELS calibration)
 linework_add_test(calibration_hand_eye_test SOURCES calibration/hand_eye_test.cpp
                   DEPS linework::calibration linework::sim LABELS calibration)
 linework_add_test(calibration_export_test SOURCES calibration/camera_export_test.cpp
                   DEPS linework::calibration LABELS calibration)
+linework_add_test(calibration_rectification_test SOURCES calibration/rectification_test.cpp
+                  DEPS linework::calibration linework::sim LABELS calibration)
 linework_add_test(vision_hole_detection_test SOURCES vision/hole_detection_test.cpp
                   DEPS linework::vision linework::sim LABELS vision)
 linework_add_test(vision_find_test SOURCES vision/find_test.cpp
                   DEPS linework::vision linework::sim LABELS vision)
+linework_add_test(apps_find_cli_test SOURCES apps/find_cli_test.cpp LABELS apps RUNS_CLI)
 linework_add_test(vision_tracker_test SOURCES vision/tracker_test.cpp
-                  DEPS linework::vision linework::sim LABELS vision)
+                  DEPS linework::vision linework::sim linework::datasets LABELS vision)
 linework_add_test(vision_apriltag_test SOURCES vision/apriltag_test.cpp
                   DEPS linework::vision linework::sim LABELS vision)
 linework_add_test(tasks_sheet_test SOURCES tasks/sheet_test.cpp
                   DEPS linework::tasks LABELS tasks)
 linework_add_test(tasks_registry_test SOURCES tasks/registry_test.cpp
                   DEPS linework::tasks LABELS tasks)
+# A command plugin loaded at run time by the registry and CLI tests.
+add_library(linework_test_plugin MODULE tasks/test_plugin.cpp)
+target_link_libraries(linework_test_plugin PRIVATE linework::tasks)
+add_dependencies(tasks_registry_test linework_test_plugin)
+target_compile_definitions(tasks_registry_test PRIVATE
+                           LINEWORK_TEST_PLUGIN="$<TARGET_FILE:linework_test_plugin>")
 linework_add_test(tasks_planner_test SOURCES tasks/planner_test.cpp
                   DEPS linework::tasks LABELS tasks)
+linework_add_test(apps_tasks_cli_test SOURCES apps/tasks_cli_test.cpp LABELS apps RUNS_CLI)
+target_compile_definitions(apps_tasks_cli_test PRIVATE
+                           LINEWORK_TEST_PLUGIN="$<TARGET_FILE:linework_test_plugin>")
+add_dependencies(apps_tasks_cli_test linework_test_plugin)

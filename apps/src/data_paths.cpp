@@ -1,5 +1,6 @@
 #include "data_paths.hpp"
 
+#include <CLI/CLI.hpp>
 #include <cstdlib>
 #include <filesystem>
 
@@ -18,6 +19,18 @@ std::string dataFile(const std::string& relative) {
     if (fs::exists(p, ec)) return p.string();
   }
   return (fs::path(LINEWORK_SOURCE_DIR) / relative).string();
+}
+
+namespace {
+constexpr const char* kDefaultRobot = "models/robots/lw6_boom/robot.yaml";
+constexpr const char* kDefaultScene = "models/scenes/pole_crossarm/environment.yaml";
+}  // namespace
+
+void addRobotAndScene(CLI::App* command, std::string& robot_file, std::string& scene_file) {
+  robot_file = dataFile(kDefaultRobot);
+  scene_file = dataFile(kDefaultScene);
+  command->add_option("--robot", robot_file, "Robot DB")->capture_default_str();
+  command->add_option("--scene", scene_file, "Environment DB")->capture_default_str();
 }
 
 }  // namespace linework::apps

@@ -3,6 +3,10 @@
 
 #include <string>
 
+namespace CLI {
+class App;
+}
+
 namespace linework::apps {
 
 /// Resolves a path relative to Linework's data folder (e.g.
@@ -11,5 +15,9 @@ namespace linework::apps {
 /// built from. Returns the first that exists, or the source-tree path if none does
 /// (so the error message names a real-looking path).
 std::string dataFile(const std::string& relative);
+
+/// Adds --robot and --scene to `command`, defaulting to the bundled Robot DB and
+/// Environment DB (through dataFile()).
+void addRobotAndScene(CLI::App* command, std::string& robot_file, std::string& scene_file);
 
 }  // namespace linework::apps

@@ -118,9 +118,9 @@ int inspect(const InspectArgs& args) {
   } else {
     out << "\nThe robot has no stereo pair: Find cannot triangulate.\n";
   }
-  out << "\nThe InsertBolt task (Find -> MoveP -> MoveVF -> MoveFC) will run on this set-up "
-         "once the vision, servo and task modules land; the simulated world is there now "
-         "(linework render, linework dataset synth).\n";
+  out << "\nThe InsertBolt task (Find -> MoveP -> MoveVF -> MoveFC) is "
+         "tasks/sheets/TaskOrder_InsertBolt.txt (linework tasks show InsertBolt); it will run "
+         "end to end once MoveVF, MoveFC and the agents land.\n";
   std::cout << out.str();
   return 0;
 }

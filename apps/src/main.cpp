@@ -3,23 +3,13 @@
 #include <iostream>
 
 #include <linework/models/errors.hpp>
+#include <linework/models/log.hpp>
 
 #include "command_set.hpp"
 #include "commands.hpp"
 #include "data_paths.hpp"
 
-namespace {
-constexpr const char* kDefaultRobot = "models/robots/lw6_boom/robot.yaml";
-constexpr const char* kDefaultScene = "models/scenes/pole_crossarm/environment.yaml";
-// --robot and --scene, defaulting to the bundled Robot DB and Environment DB.
-void addRobotAndScene(CLI::App* command, std::string& robot_file, std::string& scene_file) {
-  robot_file = linework::apps::dataFile(kDefaultRobot);
-  scene_file = linework::apps::dataFile(kDefaultScene);
-  command->add_option("--robot", robot_file, "Robot DB")->capture_default_str();
-  command->add_option("--scene", scene_file, "Environment DB")->capture_default_str();
-}
-
-}  // namespace
+using linework::apps::addRobotAndScene;
 
 int main(int argc, char** argv) {
   namespace apps = linework::apps;
@@ -28,6 +18,15 @@ int main(int argc, char** argv) {
       "Exit status: 0 success, 1 failure, 2 bad input (file, argument)."};
   app.require_subcommand(1);
   app.set_version_flag("--version", "linework 0.1.0");
+  std::string log_level = "info";
+  app.add_option("--log-level", log_level, "trace, debug, info, warn, error or off")
+      ->capture_default_str()
+      ->check([](const std::string& text) {
+        return linework::log::parseLevel(text) ? std::string()
+                                               : "'" + text +
+                                                     "' is not a log level (trace, debug, info, "
+                                                     "warn, error, off)";
+      });
 
   CLI::App* models = app.add_subcommand("models", "Robot and Environment DBs: show, import");
   models->require_subcommand(1);
@@ -134,6 +133,7 @@ int main(int argc, char** argv) {
     return status == 0 ? 0 : 2;
   }
 
+  linework::log::setLevel(*linework::log::parseLevel(log_level));
   try {
     if (show->parsed()) return apps::modelsShow(show_file);
     if (import->parsed()) return apps::modelsImport(import_args);

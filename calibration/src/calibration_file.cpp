@@ -21,9 +21,15 @@
 #include <linework/models/errors.hpp>
 #include <linework/models/pose.hpp>
 
+#include "cv_convert.hpp"
+
 namespace linework::calibration {
 
 namespace {
+
+using detail::distortionToCv;
+using detail::toCv;
+using detail::toEigen;
 
 using models::ParseError;
 using models::SourceLocation;
@@ -48,27 +54,6 @@ std::string shapeText(int rows, int cols) {
 }
 
 // --- Eigen <-> OpenCV ------------------------------------------------------------
-
-template <typename Derived>
-cv::Mat toCv(const Eigen::MatrixBase<Derived>& m) {
-  cv::Mat out(int(m.rows()), int(m.cols()), CV_64F);
-  for (int r = 0; r < m.rows(); ++r) {
-    for (int c = 0; c < m.cols(); ++c) out.at<double>(r, c) = m(r, c);
-  }
-  return out;
-}
-
-Eigen::MatrixXd toEigen(const cv::Mat& m) {
-  Eigen::MatrixXd out(m.rows, m.cols);
-  for (int r = 0; r < m.rows; ++r) {
-    for (int c = 0; c < m.cols; ++c) out(r, c) = m.at<double>(r, c);
-  }
-  return out;
-}
-
-cv::Mat distortionToCv(const models::Distortion& d) {
-  return (cv::Mat_<double>(1, 5) << d.k1, d.k2, d.p1, d.p2, d.k3);
-}
 
 // --- Geometry shared by reader and writer -------------------------------------
 
@@ -418,11 +403,15 @@ StereoCalibration readStereoCalibration(const std::string& path) {
   T_right_left.translation() = T;
 
   StereoCalibration calib(models::StereoRig{left, right, models::inverse(T_right_left)});
-  calib.E = file.matrix("E", 3, 3, "essential matrix");
-  calib.F = file.matrix("F", 3, 3, "fundamental matrix");
   const Eigen::Matrix3d E_expected = essentialFrom(R, T);
   const Eigen::Matrix3d F_expected =
       fundamentalFrom(E_expected, left.cameraMatrix(), right.cameraMatrix());
+  // E and F are optional (a minimal file has M1 D1 M2 D2 R T and the size): computed
+  // when absent, checked against R, T, M1, M2 when present.
+  calib.E =
+      file.has("E") ? Eigen::Matrix3d(file.matrix("E", 3, 3, "essential matrix")) : E_expected;
+  calib.F =
+      file.has("F") ? Eigen::Matrix3d(file.matrix("F", 3, 3, "fundamental matrix")) : F_expected;
   if (const double d = scaleFreeDifference(calib.E, E_expected); !(d <= kEpipolarTolerance)) {
     file.fail("E", "E is not proportional to [T]x R (scale-free difference " + numberText(d) +
                        " > 1e-6): E does not belong to this R and T");
@@ -432,12 +421,31 @@ StereoCalibration readStereoCalibration(const std::string& path) {
                        numberText(d) + " > 1e-6): F does not belong to this M1, M2, R and T");
   }
 
+  // R1 R2 P1 P2 Q: all or none; none -> computeRectification with default options.
+  static const std::array<const char*, 5> kRectKeys = {"R1", "R2", "P1", "P2", "Q"};
+  int rect_keys = 0;
+  for (const char* key : kRectKeys) rect_keys += file.has(key) ? 1 : 0;
   auto& rect = calib.rectification;
-  rect.R1 = file.rotation("R1", "rectifying rotation of camera 1");
-  rect.R2 = file.rotation("R2", "rectifying rotation of camera 2");
-  rect.P1 = file.matrix("P1", 3, 4, "rectified projection of camera 1");
-  rect.P2 = file.matrix("P2", 3, 4, "rectified projection of camera 2");
-  rect.Q = file.matrix("Q", 4, 4, "disparity-to-depth matrix");
+  if (rect_keys == 0) {
+    try {
+      rect = computeRectification(calib.rig);
+    } catch (const std::invalid_argument& e) {
+      file.fail(
+          "R", std::string("cannot compute the rectification (R1 R2 P1 P2 Q absent): ") + e.what());
+    }
+  } else {
+    for (const char* key : kRectKeys) {
+      if (!file.has(key)) {
+        file.fail(key, std::string("missing key '") + key +
+                           "': give all of R1 R2 P1 P2 Q or none (then they are computed)");
+      }
+    }
+    rect.R1 = file.rotation("R1", "rectifying rotation of camera 1");
+    rect.R2 = file.rotation("R2", "rectifying rotation of camera 2");
+    rect.P1 = file.matrix("P1", 3, 4, "rectified projection of camera 1");
+    rect.P2 = file.matrix("P2", 3, 4, "rectified projection of camera 2");
+    rect.Q = file.matrix("Q", 4, 4, "disparity-to-depth matrix");
+  }
 
   if (file.has("rms_px")) calib.rms_px = file.nonNegativeReal("rms_px");
   calib.std_devs.intrinsics_left =

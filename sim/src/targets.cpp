@@ -1,6 +1,5 @@
 // Calibration targets: geometry, textures (exact box-filtered rasterisation, tag36h11
-// bitmaps from libapriltag), sweeps, rendering through the simulator, and reference
-// detectors (OpenCV, libapriltag). Conventions: targets.hpp.
+// bitmaps from libapriltag), sweeps, rendering through the simulator. Conventions: targets.hpp.
 #include <apriltag/apriltag.h>
 #include <apriltag/tag36h11.h>
 #include <unistd.h>
@@ -654,106 +653,6 @@ RenderStatus TargetRenderer::render(const models::PinholeCamera& camera,
   gray.stamp_s = ideal.stamp_s;
   gray.data.assign(dst.data, dst.data + static_cast<size_t>(dst.total()));
   return RenderStatus::kOk;
-}
-
-// ---------------------------------------------------------------------------
-// Reference detectors.
-
-namespace {
-
-cv::Mat grayMat(const models::Image& image) {
-  if (image.empty() || image.width <= 0 || image.height <= 0 ||
-      (image.channels != 1 && image.channels != 3) ||
-      image.data.size() != static_cast<size_t>(image.width) * image.height * image.channels) {
-    throw std::invalid_argument("detector: the image must be a 1- or 3-channel 8-bit image");
-  }
-  models::Image g;
-  toGray(image, g);
-  cv::Mat m(g.height, g.width, CV_8UC1);
-  std::copy(g.data.begin(), g.data.end(), m.data);
-  return m;
-}
-
-bool findChessboard(const cv::Mat& gray, cv::Size pattern, std::vector<cv::Point2f>& corners,
-                    int flags) {
-  return cv::findChessboardCorners(gray, pattern, corners, flags);
-}
-
-}  // namespace
-
-std::vector<AprilTagDetection> detectAprilTags(const models::Image& image,
-                                               const AprilTagDetectOptions& options) {
-  if (options.border_bits != 1 && options.border_bits != 2) {
-    throw std::invalid_argument("detectAprilTags: border_bits must be 1 or 2, got " +
-                                std::to_string(options.border_bits));
-  }
-  cv::Mat gray = grayMat(image);
-  image_u8_t im{gray.cols, gray.rows, static_cast<int32_t>(gray.step), gray.data};
-  const Family family;
-  // For a 2-bit border: the same codes, the data bits one bit further in, a 10-bit quad.
-  apriltag_family_t wide = *family.f;
-  std::vector<std::uint32_t> bit_x(family.f->nbits), bit_y(family.f->nbits);
-  apriltag_family_t* used = family.f;
-  if (options.border_bits == 2) {
-    for (std::uint32_t i = 0; i < family.f->nbits; ++i) {
-      bit_x[i] = family.f->bit_x[i] + 1;
-      bit_y[i] = family.f->bit_y[i] + 1;
-    }
-    wide.bit_x = bit_x.data();
-    wide.bit_y = bit_y.data();
-    wide.width_at_border = family.f->width_at_border + 2;
-    wide.total_width = family.f->total_width + 2;
-    wide.impl = nullptr;
-    used = &wide;
-  }
-  apriltag_detector_t* td = apriltag_detector_create();
-  apriltag_detector_add_family(td, used);
-  td->quad_decimate = static_cast<float>(options.quad_decimate);
-  td->quad_sigma = static_cast<float>(options.quad_sigma);
-  td->refine_edges = options.refine_edges;
-  td->nthreads = std::max(1, options.threads);
-  zarray_t* detections = apriltag_detector_detect(td, &im);
-  std::vector<AprilTagDetection> out;
-  for (int i = 0; i < zarray_size(detections); ++i) {
-    apriltag_detection_t* d = nullptr;
-    zarray_get(detections, i, &d);
-    AprilTagDetection t;
-    t.id = d->id;
-    t.hamming = d->hamming;
-    t.decision_margin = d->decision_margin;
-    t.centre_px = Eigen::Vector2d(d->c[0] - 0.5, d->c[1] - 0.5);
-    for (int k = 0; k < 4; ++k)
-      t.corners_px[k] = Eigen::Vector2d(d->p[k][0] - 0.5, d->p[k][1] - 0.5);
-    out.push_back(t);
-  }
-  apriltag_detections_destroy(detections);
-  apriltag_detector_destroy(td);  // also frees the family's decode table
-  std::sort(out.begin(), out.end(),
-            [](const AprilTagDetection& a, const AprilTagDetection& b) { return a.id < b.id; });
-  return out;
-}
-
-std::vector<Eigen::Vector2d> detectChessboardCorners(const models::Image& image,
-                                                     const ChessboardSpec& spec,
-                                                     int subpix_half_window_px) {
-  requireValid(spec.validate());
-  if (subpix_half_window_px < 1) {
-    throw std::invalid_argument("detectChessboardCorners: subpix_half_window_px must be >= 1");
-  }
-  cv::Mat gray = grayMat(image);
-  std::vector<cv::Point2f> corners;
-  const cv::Size pattern(spec.inner_cols, spec.inner_rows);
-  if (!findChessboard(gray, pattern, corners,
-                      cv::CALIB_CB_ADAPTIVE_THRESH | cv::CALIB_CB_NORMALIZE_IMAGE)) {
-    return {};
-  }
-  cv::cornerSubPix(gray, corners, cv::Size(subpix_half_window_px, subpix_half_window_px),
-                   cv::Size(-1, -1),
-                   cv::TermCriteria(cv::TermCriteria::EPS + cv::TermCriteria::COUNT, 100, 1e-3));
-  std::vector<Eigen::Vector2d> out;
-  out.reserve(corners.size());
-  for (const auto& c : corners) out.emplace_back(c.x, c.y);
-  return out;
 }
 
 }  // namespace linework::sim

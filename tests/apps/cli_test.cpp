@@ -1,5 +1,7 @@
 // The `linework` executable as a user meets it: exit statuses and the first line
 // of what it prints for bad input.
+#include "support/cli.hpp"
+
 #include <gtest/gtest.h>
 #include <sys/wait.h>
 
@@ -15,23 +17,7 @@
 
 namespace {
 
-struct CommandResult {
-  int status = -1;
-  std::string output;  // stdout and stderr together
-};
-
-CommandResult run(const std::string& args) {
-  const std::string cmd = std::string(LINEWORK_EXE) + " " + args + " 2>&1";
-  CommandResult r;
-  FILE* pipe = popen(cmd.c_str(), "r");
-  if (!pipe) return r;
-  std::array<char, 4096> buf{};
-  size_t n = 0;
-  while ((n = fread(buf.data(), 1, buf.size(), pipe)) > 0) r.output.append(buf.data(), n);
-  const int raw = pclose(pipe);
-  r.status = WIFEXITED(raw) ? WEXITSTATUS(raw) : -1;
-  return r;
-}
+using linework::testing::runLinework;
 
 std::string tempFile(const std::string& name, const std::string& text) {
   const auto dir = std::filesystem::temp_directory_path() / "linework_cli_test";
@@ -44,22 +30,22 @@ std::string tempFile(const std::string& name, const std::string& text) {
 }  // namespace
 
 TEST(Cli, HelpListsTheSubcommands) {
-  const CommandResult r = run("--help");
+  const auto r = runLinework("--help");
   EXPECT_EQ(r.status, 0);
   for (const char* sub : {"models", "inspect"}) {
     EXPECT_NE(r.output.find(sub), std::string::npos) << sub << " missing from:\n" << r.output;
   }
-  const CommandResult m = run("models --help");
+  const auto m = runLinework("models --help");
   EXPECT_EQ(m.status, 0);
   EXPECT_NE(m.output.find("show"), std::string::npos);
   EXPECT_NE(m.output.find("import"), std::string::npos);
 }
 
 TEST(Cli, ShowSummarisesTheDefaultRobotAndScene) {
-  const CommandResult robot = run("models show models/robots/lw6_boom/robot.yaml");
+  const auto robot = runLinework("models show models/robots/lw6_boom/robot.yaml");
   EXPECT_EQ(robot.status, 0) << robot.output;
   EXPECT_NE(robot.output.find("lw6_boom"), std::string::npos) << robot.output;
-  const CommandResult scene = run("models show models/scenes/pole_crossarm/environment.yaml");
+  const auto scene = runLinework("models show models/scenes/pole_crossarm/environment.yaml");
   EXPECT_EQ(scene.status, 0) << scene.output;
   EXPECT_NE(scene.output.find("Hole_RoadSide_CrossArm"), std::string::npos) << scene.output;
 }
@@ -67,31 +53,31 @@ TEST(Cli, ShowSummarisesTheDefaultRobotAndScene) {
 TEST(Cli, BadFilesPrintFileAndLineAndExitWith2) {
   // YAML syntax error on line 3.
   const std::string broken = tempFile("broken.yaml", "version: 1\nname: x\narm: [unclosed\n");
-  CommandResult r = run("models show " + broken);
+  auto r = runLinework("models show " + broken);
   EXPECT_EQ(r.status, 2) << r.output;
   EXPECT_EQ(r.output.rfind(broken + ":", 0), 0u) << r.output;
   // Neither kind of DB.
   const std::string neither = tempFile("neither.yaml", "version: 1\nname: x\n");
-  r = run("models show " + neither);
+  r = runLinework("models show " + neither);
   EXPECT_EQ(r.status, 2);
   EXPECT_EQ(r.output, neither +
                           ":1:1: neither a Robot DB (no 'arm:' key) nor an Environment DB (no "
                           "'objects:' key)\n");
   // A file that does not exist.
-  r = run("models show /nonexistent/robot.yaml");
+  r = runLinework("models show /nonexistent/robot.yaml");
   EXPECT_EQ(r.status, 2);
   EXPECT_EQ(r.output, "/nonexistent/robot.yaml: cannot open file\n");
 }
 
 TEST(Cli, BadArgumentsExitWith2) {
-  EXPECT_EQ(run("").status, 2);
-  EXPECT_EQ(run("no-such-command").status, 2);
-  EXPECT_EQ(run("models show").status, 2);
-  EXPECT_EQ(run("models import x.obj").status, 2);  // --out is required
+  EXPECT_EQ(runLinework("").status, 2);
+  EXPECT_EQ(runLinework("no-such-command").status, 2);
+  EXPECT_EQ(runLinework("models show").status, 2);
+  EXPECT_EQ(runLinework("models import x.obj").status, 2);  // --out is required
 }
 
 TEST(Cli, InspectLocatesTheHoleInBothImages) {
-  const CommandResult r = run("inspect");
+  const auto r = runLinework("inspect");
   ASSERT_EQ(r.status, 0) << r.output;
   EXPECT_NE(r.output.find("Hole_RoadSide_CrossArm"), std::string::npos) << r.output;
   // The default set-up is meant to show the hole to both cameras.
@@ -105,7 +91,7 @@ TEST(Cli, RenderWritesAPngAndRefusesBadViews) {
   std::filesystem::create_directories(dir);
   const std::string png = (dir / "overview.png").string();
   std::filesystem::remove(png);
-  const CommandResult r = run("render --width 160 --height 120 --out " + png);
+  const auto r = runLinework("render --width 160 --height 120 --out " + png);
   ASSERT_EQ(r.status, 0) << r.output;
   ASSERT_TRUE(std::filesystem::exists(png));
   // A PNG starts with its 8-byte signature; width and height are in the IHDR chunk.
@@ -115,22 +101,22 @@ TEST(Cli, RenderWritesAPngAndRefusesBadViews) {
   EXPECT_EQ(head[1], 'P');
   EXPECT_EQ((head[16] << 24) | (head[17] << 16) | (head[18] << 8) | head[19], 160);
   EXPECT_EQ((head[20] << 24) | (head[21] << 16) | (head[22] << 8) | head[23], 120);
-  EXPECT_EQ(run("render --view nowhere --out " + png).status, 2);
+  EXPECT_EQ(runLinework("render --view nowhere --out " + png).status, 2);
 }
 
 TEST(Cli, DatasetSynthThenShow) {
   const auto dir = std::filesystem::temp_directory_path() / "linework_cli_test" / "synth";
   std::filesystem::remove_all(dir);
   const std::string traj = tempFile("traj.csv", "time_s,joint_1\n0,0\n0.2,0.01\n");
-  const CommandResult w =
-      run("dataset synth --trajectory " + traj + " --rate 10 --out " + dir.string());
+  const auto w =
+      runLinework("dataset synth --trajectory " + traj + " --rate 10 --out " + dir.string());
   ASSERT_EQ(w.status, 0) << w.output;
-  const CommandResult s = run("dataset show " + dir.string());
+  const auto s = runLinework("dataset show " + dir.string());
   ASSERT_EQ(s.status, 0) << s.output;
   EXPECT_NE(s.output.find("3 frames, 640x480x3, stereo"), std::string::npos) << s.output;
   // Writing again without --overwrite is refused; a folder that is no dataset is bad input.
-  EXPECT_NE(run("dataset synth --trajectory " + traj + " --out " + dir.string()).status, 0);
-  const CommandResult bad = run("dataset show " + (dir / "left").string());
+  EXPECT_NE(runLinework("dataset synth --trajectory " + traj + " --out " + dir.string()).status, 0);
+  const auto bad = runLinework("dataset show " + (dir / "left").string());
   EXPECT_EQ(bad.status, 2);
   EXPECT_EQ(bad.output, (dir / "left" / "dataset.yaml").string() +
                             ": no dataset.yaml: not a Linework dataset\n");
@@ -153,8 +139,8 @@ TEST(Cli, TriangulateRecoversProjectedPointsAndNamesBadLines) {
   }
   const std::string pixels = tempFile("pairs.csv", csv.str());
   const std::string out = tempFile("points.csv", "");
-  const CommandResult r =
-      run("triangulate --calib " + calib + " --pixels " + pixels + " --out " + out);
+  const auto r =
+      runLinework("triangulate --calib " + calib + " --pixels " + pixels + " --out " + out);
   ASSERT_EQ(r.status, 0) << r.output;
   std::ifstream in(out);
   std::string line;
@@ -176,8 +162,7 @@ TEST(Cli, TriangulateRecoversProjectedPointsAndNamesBadLines) {
     EXPECT_STREQ(status, "ok");
   }
   const std::string bad = tempFile("bad.csv", "1,2,3,4\n1,2,x,4\n");
-  const CommandResult b =
-      run("triangulate --calib " + calib + " --pixels " + bad + " --out " + out);
+  const auto b = runLinework("triangulate --calib " + calib + " --pixels " + bad + " --out " + out);
   EXPECT_EQ(b.status, 2);
   EXPECT_EQ(b.output,
             bad + ":2: expected u_left,v_left,u_right,v_right (four numbers), got '1,2,x,4'\n");

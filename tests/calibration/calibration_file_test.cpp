@@ -350,11 +350,12 @@ TEST_F(CalibrationFile, MissingFileIsAParseErrorNamingTheFile) {
 TEST_F(CalibrationFile, MissingKeyIsNamed) {
   const std::string text = nominalText();
   const std::string path = editedPath();
-  EXPECT_EQ(readError(replaceKey(text, "F", "")), path + ": missing key 'F' (fundamental matrix)");
   EXPECT_EQ(readError(replaceKey(text, "image_height", "")),
             path + ": missing key 'image_height' (image height in pixels)");
+  // E, F and the rectification are derived when absent (issue 4: a minimal file is valid
+  // input), but the rectification is all or nothing.
   EXPECT_EQ(readError(replaceKey(text, "Q", "")),
-            path + ": missing key 'Q' (disparity-to-depth matrix)");
+            path + ": missing key 'Q': give all of R1 R2 P1 P2 Q or none (then they are computed)");
   EXPECT_EQ(readError(replaceKey(text, "D2", "")),
             path + ": missing key 'D2' (distortion of camera 2 (right))");
   // The optional keys may be left out.

@@ -14,12 +14,14 @@
 #include <string>
 #include <vector>
 
+#include <linework/calibration/targets.hpp>
 #include <linework/models/camera.hpp>
 #include <linework/models/pose.hpp>
 #include <linework/sim/targets.hpp>
 
 namespace lm = linework::models;
 namespace ls = linework::sim;
+namespace lc = linework::calibration;
 
 namespace {
 
@@ -30,6 +32,19 @@ constexpr double kDeg = 3.14159265358979323846 / 180.0;
 lm::PinholeCamera lw6Camera(bool distortion = true) {
   return lm::PinholeCamera(640, 480, 554.2562584220407, 554.2562584220407, 319.5, 239.5,
                            distortion ? lm::Distortion{-0.05, 0.01, 0, 0, 0} : lm::Distortion{});
+}
+
+/// The calibration module's chessboard detector (the detectors live there; the sim
+/// only makes the images) on a sim ChessboardSpec: the corners, or none when not found.
+std::vector<Eigen::Vector2d> detectChessboardCorners(const lm::Image& image,
+                                                     const ls::ChessboardSpec& spec) {
+  lc::TargetSpec target;
+  target.kind = lc::TargetKind::kChessboard;
+  target.cols = spec.inner_cols;
+  target.rows = spec.inner_rows;
+  target.size_m = spec.square_m;
+  const lc::TargetDetection d = lc::detectTarget(image, target);
+  return d.found ? d.pixels : std::vector<Eigen::Vector2d>{};
 }
 
 /// For each detected pixel, the distance to the nearest expected pixel; fails unless the
@@ -178,7 +193,7 @@ TEST(Targets, ChessboardTextureIsExactAndItsCornersAreWherePixelOfSays) {
   // 0.15 px, and the errors average out (|mean| < 0.02 px): no offset of the mapping.
   for (const double ppm : {1000.0, 1013.7}) {
     const ls::TargetTexture tex = ls::chessboardTexture(spec, ppm);
-    const auto found = ls::detectChessboardCorners(tex.image, spec);
+    const auto found = detectChessboardCorners(tex.image, spec);
     ASSERT_EQ(found.size(), g.points.size());
     std::vector<Eigen::Vector2d> expected;
     for (const auto& p : g.points) expected.push_back(tex.pixelOf(p.p_target_m));
@@ -204,9 +219,9 @@ TEST(Targets, ChessboardTextureIsExactAndItsCornersAreWherePixelOfSays) {
 /// found, else at least 75% (see the corner squares test).
 void checkAprilGridTexture(const ls::AprilGridSpec& spec, double ppm, bool all) {
   const ls::TargetTexture t = ls::aprilGridTexture(spec, ppm);
-  ls::AprilTagDetectOptions options;
+  lc::AprilTagDetectOptions options;
   options.border_bits = spec.border_bits;
-  const auto detections = ls::detectAprilTags(t.image, options);
+  const auto detections = lc::detectAprilTags(t.image, options);
   const auto tags = ls::aprilGridTags(spec);
   if (all) {
     ASSERT_EQ(detections.size(), tags.size());
@@ -397,7 +412,7 @@ TEST(Targets, RenderedChessboardCornersAreWhereTheCameraProjectsThem) {
           std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
       ASSERT_EQ(image.width, 640);
       ASSERT_EQ(image.channels, 1);
-      const auto found = ls::detectChessboardCorners(image, spec);
+      const auto found = detectChessboardCorners(image, spec);
       ASSERT_EQ(found.size(), g.points.size()) << "tilt " << pose.tilt_deg;
       std::vector<Eigen::Vector2d> expected;
       for (const auto& p : g.points)
@@ -455,7 +470,7 @@ TEST(Targets, RenderedAprilGridDecodes) {
     lm::Image image;
     ASSERT_EQ(renderer->render(camera, pose.T_cam_target, image), ls::RenderStatus::kOk)
         << renderer->lastError();
-    const auto detections = ls::detectAprilTags(image);
+    const auto detections = lc::detectAprilTags(image);
     ASSERT_EQ(detections.size(), tags.size()) << "tilt " << pose.tilt_deg;
     double worst = 0;
     for (size_t i = 0; i < tags.size(); ++i) {

@@ -21,6 +21,7 @@
 #include <linework/sim/world.hpp>
 
 #include "../../sim/src/mjcf_builder.hpp"  // the builder's geometry, tested without MuJoCo
+#include "support/default_models.hpp"
 
 namespace {
 
@@ -30,15 +31,8 @@ namespace fs = std::filesystem;
 constexpr double kDeg = M_PI / 180.0;
 constexpr double kG = 9.81;
 
-const models::RobotModel& lw6() {
-  static const models::RobotModel robot = models::loadRobot("models/robots/lw6_boom/robot.yaml");
-  return robot;
-}
-const models::Environment& scene() {
-  static const models::Environment env =
-      models::Environment::load("models/scenes/pole_crossarm/environment.yaml");
-  return env;
-}
+using linework::testing::lw6;
+const models::Environment& scene() { return linework::testing::poleCrossarm(); }
 
 /// Prints a measured figure (for the record; the assertions are separate).
 void figure(const std::string& what) { std::printf("[ figure   ] %s\n", what.c_str()); }

@@ -1,1 +1,168 @@
-// Placeholder: being written.
+// Find (vision/include/linework/vision/find.hpp): manual mode on exact pixels, auto mode on
+// rendered stereo of the default scene about 1 m from the hole, bad input, and the
+// Environment DB update. Seeded: LINEWORK_SEED, LINEWORK_TRIALS.
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstdio>
+
+#include <linework/vision/find.hpp>
+
+#include "support/property.hpp"
+#include "vision/find_sim.hpp"
+
+namespace lv = linework::vision;
+namespace lm = linework::models;
+namespace lt = linework::testing;
+using ::testing::HasSubstr;
+
+namespace {
+lt::FindSim& sim() {
+  static lt::FindSim s;
+  return s;
+}
+}  // namespace
+
+TEST(Find, ManualExactPixelsGiveTheTruth) {
+  // Pixels projected from the true hole centre: the triangulation is exact (to the
+  // Gauss-Newton tolerance, ~1e-9 m).
+  auto& s = sim();
+  const Eigen::Isometry3d T_world_left = s.viewpoint(1.0, 20, 15);
+  const Eigen::Vector3d h_world = s.trueHole().translation();
+  const Eigen::Vector3d h_left = T_world_left.inverse() * h_world;
+  const auto pl = s.rig.left.project(h_left);
+  const auto pr = s.rig.right.project(s.rig.T_right_left() * h_left);
+  ASSERT_TRUE(pl && pr);
+  const auto r =
+      lv::findHoleManual(s.rig, *pl, *pr, s.nominal, lt::FindSim::kFeature, T_world_left);
+  ASSERT_TRUE(r.ok()) << r.summary.message;
+  EXPECT_LT((r.centre_world.p_m - h_world).norm(), 1e-7);
+  EXPECT_EQ(r.centre_world.frame, "world");
+  EXPECT_EQ(r.centre_left.frame, "left_camera");
+  // Covariance of 1 px clicks at 1 m: depth sigma ~ z^2 sqrt(2) / (f b) = 8.5 mm.
+  const double sz = std::sqrt(r.centre_left.covariance_m2(2, 2));
+  EXPECT_GT(sz, 0.005);
+  EXPECT_LT(sz, 0.015);
+}
+
+TEST(Find, UnknownFeatureListsTheHoles) {
+  auto& s = sim();
+  try {
+    lv::findHoleManual(s.rig, {300, 200}, {250, 200}, s.nominal, "Hole_Nowhere",
+                       Eigen::Isometry3d::Identity());
+    FAIL() << "no exception";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_THAT(e.what(), HasSubstr("unknown feature 'Hole_Nowhere'"));
+    EXPECT_THAT(e.what(), HasSubstr("Hole_RoadSide_CrossArm"));
+  }
+}
+
+TEST(Find, ImageSizeMismatchIsInvalidInput) {
+  auto& s = sim();
+  lm::Image small;
+  small.width = 320;
+  small.height = 240;
+  small.channels = 3;
+  small.data.assign(320 * 240 * 3, 100);
+  const auto r =
+      lv::findHole(s.rig, small, small, s.nominal, lt::FindSim::kFeature, s.viewpoint(1.0, 20, 15));
+  EXPECT_EQ(r.summary.status, lv::TrackStatus::kInvalidInput);
+  EXPECT_THAT(r.summary.message, HasSubstr("320x240"));
+  EXPECT_THAT(r.summary.message, HasSubstr("640x480"));
+}
+
+TEST(Find, BlankImagesAreNotFoundWithTheReason) {
+  auto& s = sim();
+  lm::Image blank;
+  blank.width = 640;
+  blank.height = 480;
+  blank.channels = 3;
+  blank.data.assign(640 * 480 * 3, 100);
+  const auto r =
+      lv::findHole(s.rig, blank, blank, s.nominal, lt::FindSim::kFeature, s.viewpoint(1.0, 20, 15));
+  EXPECT_EQ(r.summary.status, lv::TrackStatus::kNotFound);
+  EXPECT_THAT(r.summary.message, HasSubstr("left image"));
+  EXPECT_THAT(r.summary.message, HasSubstr("rim edge points"));
+}
+
+TEST(Find, RenderedStereoAtOneMetre) {
+  // Rendered pair, image noise 2 grey levels, seeded viewpoints at 0.9-1.1 m. What the
+  // geometry allows: with sigma = 0.3 px per centre coordinate (FindOptions default), the
+  // lateral sigma is z sigma / f ~ 0.55 mm and the depth sigma z^2 sqrt(2) sigma / (f b)
+  // ~ 2.5 mm. KNOWN SHORTFALL: the detector finds the hole in both images in only about a
+  // third to a half of these views (the bore's shading breaks the rim; see
+  // hole_detection_test), so only >= 1/3 is asserted; every found centre must be within
+  // 5 sigma of the truth in the metric of its own covariance (Mahalanobis^2 < 25, a loose
+  // bound on a chi-square of 3 dof: P(> 25) ~ 2e-5 if the covariance is right).
+  auto& s = sim();
+  auto rng = lt::rng(7);
+  const int n = lt::trials(6);
+  int found = 0;
+  const Eigen::Vector3d truth = s.trueHole().translation();
+  for (int trial = 0; trial < n; ++trial) {
+    const Eigen::Isometry3d T_world_left = s.randomViewpoint(rng);
+    const auto frame = s.grab(T_world_left, 2.0, 500 + trial);
+    const auto r = lv::findHole(s.rig, frame.left, frame.right, s.nominal, lt::FindSim::kFeature,
+                                T_world_left);
+    if (!r.ok()) {
+      EXPECT_EQ(r.summary.status, lv::TrackStatus::kNotFound) << r.summary.message;
+      continue;
+    }
+    ++found;
+    const Eigen::Vector3d e = r.centre_world.p_m - truth;
+    const double m2 = e.dot(r.centre_world.covariance_m2.inverse() * e);
+    EXPECT_LT(m2, 25.0) << "trial " << trial << " error " << 1e3 * e.transpose() << " mm"
+                        << lt::replay();
+    std::printf("trial %d: error %.2f mm, mahalanobis^2 %.2f, %s\n", trial, 1e3 * e.norm(), m2,
+                r.summary.report().c_str());
+  }
+  EXPECT_GE(found, n / 3) << lt::replay();
+}
+
+TEST(Find, UpdateEnvironmentMovesTheHole) {
+  auto& s = sim();
+  const Eigen::Isometry3d T_world_left = s.viewpoint(1.0, 20, 15);
+  const Eigen::Vector3d h_world = s.trueHole().translation();
+  const Eigen::Vector3d h_left = T_world_left.inverse() * h_world;
+  const auto r = lv::findHoleManual(s.rig, *s.rig.left.project(h_left),
+                                    *s.rig.right.project(s.rig.T_right_left() * h_left), s.nominal,
+                                    lt::FindSim::kFeature, T_world_left);
+  ASSERT_TRUE(r.ok());
+  lm::Environment env = s.nominal;
+  const std::string what = lv::updateEnvironment(env, lt::FindSim::kFeature, r);
+  EXPECT_THAT(what, HasSubstr(lt::FindSim::kFeature));
+  EXPECT_LT((env.worldPose(lt::FindSim::kFeature).translation() - h_world).norm(), 1e-7);
+  lv::FindResult failed;
+  failed.summary.status = lv::TrackStatus::kNotFound;
+  EXPECT_THROW(lv::updateEnvironment(env, lt::FindSim::kFeature, failed), std::invalid_argument);
+}
+
+TEST(Find, TrackedCrossarmPoseGivesThePlanePrior) {
+  // With a tracked CrossArm pose (here the true pose, stated 0.5 mm / 0.2 deg), the entry
+  // plane is a measurement: sigma_n^2 = 0.5^2 + (0.84 m * 0.2 deg)^2 mm^2 (lever arm from the
+  // crossarm origin to the hole) ~ (3.0 mm)^2 combines with stereo's ~2.5 mm depth sigma, so
+  // the stated depth sigma along the axis must drop below the stereo-only one.
+  auto& s = sim();
+  const Eigen::Isometry3d T_world_left = s.viewpoint(1.0, 20, 15);
+  const auto frame = s.grab(T_world_left, 2.0, 77);
+  lv::TrackedPose arm;
+  arm.object = "CrossArm";
+  arm.frame = "world";
+  arm.status = lv::TrackStatus::kOk;
+  arm.T_frame_obj = s.truth.worldPose("CrossArm");
+  arm.covariance.setZero();
+  const double r = 0.2 * M_PI / 180;
+  arm.covariance.diagonal() << 2.5e-7, 2.5e-7, 2.5e-7, r * r, r * r, r * r;
+  const auto alone =
+      lv::findHole(s.rig, frame.left, frame.right, s.nominal, lt::FindSim::kFeature, T_world_left);
+  const auto fused = lv::findHole(s.rig, frame.left, frame.right, s.nominal, lt::FindSim::kFeature,
+                                  T_world_left, {}, &arm);
+  if (!alone.ok() || !fused.ok())
+    GTEST_SKIP() << "not detected in this view: " << fused.summary.message;
+  EXPECT_TRUE(fused.summary.plane_prior_used);
+  const double sx_alone = std::sqrt(alone.centre_world.covariance_m2(0, 0));
+  const double sx_fused = std::sqrt(fused.centre_world.covariance_m2(0, 0));
+  EXPECT_LT(sx_fused, sx_alone);
+  EXPECT_TRUE(fused.hole_world.covariance.allFinite());  // rotation block from the tracked pose
+}

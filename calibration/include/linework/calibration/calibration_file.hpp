@@ -37,6 +37,8 @@
 //   std_dev_extrinsics  1x6  optional: 1-sigma of [rx ry rz tx ty tz]: the rotation vector
 //                            of R (radians) and T (metres)
 //
+// On read, E F and R1 R2 P1 P2 Q may be left out (R1..Q all together): they are then
+// computed from M1 D1 M2 D2 R T, so a minimal file from another tool is valid input.
 // Other keys are ignored (files from other tools often carry extra metadata).
 #pragma once
 
@@ -122,7 +124,11 @@ StereoCalibration makeStereoCalibration(const models::StereoRig& rig,
 /// names the key, when:
 ///  - the file cannot be opened, or is not OpenCV FileStorage YAML (the "%YAML:1.0"
 ///    header is required by OpenCV) or has a YAML syntax error;
-///  - a required key is missing (all keys of the table except the optional ones);
+///  - a required key is missing. Required: image_width, image_height, M1, D1, M2, D2, R,
+///    T. E and F are optional (computed from R, T, M1, M2 when absent; checked when
+///    present); R1 R2 P1 P2 Q are all given or all absent (then computed by
+///    computeRectification with default RectifyOptions), so a file from another tool with
+///    only M1 D1 M2 D2 R T and the image size is valid input;
 ///  - a value has the wrong type or a matrix the wrong shape or a non-finite entry;
 ///  - M1/M2 is not of the form [fx 0 cx; 0 fy cy; 0 0 1], or a camera fails
 ///    models::PinholeCamera validation (the message includes the camera's own message);

@@ -251,47 +251,8 @@ class TargetRenderer {
   std::unique_ptr<Impl> impl_;
 };
 
-// ---------------------------------------------------------------------------
-// Reference detectors, to check images of targets against the truth. They wrap
-// OpenCV and libapriltag (private to sim); the calibration module has its own detectors.
-
-/// A detected tag: corners in libapriltag's order (as AprilGridTag), in Linework's
-/// pixel convention. libapriltag reports pixel centres at +0.5 (pixel (0, 0) spans
-/// [0, 1]); 0.5 is subtracted. Its corners are intersections of lines fitted to the
-/// thresholded quad's edges, biased inwards by about 0.1 px on sharp images
-/// (AprilRobotics/apriltag issue 334; measured here: 0.17-0.2 px rms, 0.34 px worst on
-/// textures with 4-15 px per bit).
-struct AprilTagDetection {
-  int id = 0;
-  std::array<Eigen::Vector2d, 4> corners_px;
-  Eigen::Vector2d centre_px = Eigen::Vector2d::Zero();
-  int hamming = 0;               ///< Bits corrected.
-  double decision_margin = 0.0;  ///< libapriltag's confidence (higher is better).
-};
-
-struct AprilTagDetectOptions {
-  /// Black border of the tags in bits: 1 for libapriltag's standard tag36h11, 2 for
-  /// Kalibr's grids (decoded with a copy of tag36h11 whose bit positions are moved in by
-  /// one bit and whose quad is 10 bits wide).
-  int border_bits = 2;
-  double quad_decimate = 1.0;  ///< libapriltag's; 1 for sub-pixel accurate corners.
-  double quad_sigma = 0.0;
-  bool refine_edges = true;
-  int threads = 1;
-};
-
-/// Detects tag36h11 tags in a gray or RGB image (RGB is converted by the mean of the
-/// channels). Sorted by id.
-std::vector<AprilTagDetection> detectAprilTags(const models::Image& image,
-                                               const AprilTagDetectOptions& options = {});
-
-/// cv::findChessboardCorners (adaptive threshold, normalised image) then
-/// cv::cornerSubPix (window (2 half_window + 1)^2, to 1e-3 px or 100 iterations) on a gray
-/// or RGB image. Corners in OpenCV's order, which starts at either end of the board (the
-/// pattern is symmetric under a 180 degree turn): match them to TargetPoints by
-/// position. Empty when the board is not found.
-std::vector<Eigen::Vector2d> detectChessboardCorners(const models::Image& image,
-                                                     const ChessboardSpec& spec,
-                                                     int subpix_half_window_px = 5);
+// Detection of these targets in images (chessboard, AprilGrid) belongs to the calibration
+// module: see linework/calibration/targets.hpp (detectTarget, detectAprilTags), whose
+// target frames and point ids are the ones documented here.
 
 }  // namespace linework::sim

@@ -1,0 +1,153 @@
+// Find: the paper's Find/Hole/<feature>/<Mode>. Measures a hole of the Environment DB
+// with the calibrated stereo pair and returns its centre (TrackedPoint) and its frame
+// (TrackedPose), with covariance, in the left camera frame and in the world; the caller
+// may write the result back into the Environment DB (updateEnvironment).
+//
+// Frames: T_world_left is the pose of the left camera in the Environment DB's world (from
+// the Robot DB's stereo mount and state, or a tracked pose). Results in "left_camera"
+// are independent of it; results in "world" use it as exact (its own uncertainty is not
+// propagated).
+//
+// Auto mode (findHole):
+//  1. Prediction. The hole's entry circle (centre, axis = feature +z, radius =
+//     diameter / 2) comes from the Environment DB, or, when a tracked pose of the owning
+//     object is given, from that pose times the DB's T_obj_feature. It is put in each
+//     camera and projected with lens distortion (projectCircle): the predicted ellipse.
+//  2. Detection in each image (detectHole, hole_detection.hpp): the rim ellipse and the
+//     covariance of its centre. Either image failing gives kNotFound with both reasons.
+//  3. Conic bias correction. The centre of the image of a circle is not the image of its
+//     centre: for a circle of radius r at depth z seen at tilt theta the offset is of
+//     order f r^2 sin(theta) cos(theta) / z^2 (0.02-0.05 px for 9 mm at 1 m, f = 554;
+//     lens distortion adds to it). With the current 3D estimate of the centre and the
+//     prior axis, projectCircle gives, per camera, b = ellipse centre - projected centre,
+//     and the measured centres are corrected by -b; the centre is re-triangulated and the
+//     correction repeated once (the bias varies slowly with the centre, so the residual
+//     error is second order: below 1e-3 px). FindSummary reports b.
+//  4. Triangulation: the maximum-likelihood point for the two corrected centres with
+//     their 2x2 covariances Sigma_l, Sigma_r (detection covariance plus
+//     options.extra_sigma_px^2 I): start at triangulate() (kOptimal, isotropic), then
+//     Gauss-Newton on sum_i r_i^T Sigma_i^-1 r_i (r_i the raw-pixel reprojection
+//     residuals). Covariance (J^T W J)^-1, J the 4x3 projection Jacobian, W the block
+//     inverse covariance (the first-order covariance of the estimate).
+//  5. Optional plane prior (options.plane_prior_sigma_m > 0, or a tracked object pose
+//     with a finite covariance): the entry plane of the prior (through the prior centre,
+//     normal the prior axis) is added as a measurement n.(p - p0) = 0 of standard
+//     deviation sigma_n (plane_prior_sigma_m; for a tracked pose, when plane_prior_sigma_m
+//     is 0, sigma_n^2 = n^T (C_t + [l]x C_r [l]x^T) n with C_t, C_r its translation and
+//     rotation covariances and l the hole's lever arm from the object origin). This is a MAP
+//     estimate: it is right only when the prior's depth along the axis is as good as
+//     stated. Stereo alone determines the depth to about z^2 sqrt(2) sigma / (f b)
+//     (2.5 mm at 1 m for sigma = 0.3 px, f = 554 px, b = 0.3 m), the plane prior helps
+//     along the axis only.
+//  6. Outputs: the centre in both frames; the hole frame with the measured origin and
+//     the prior orientation (the axis of a 10 px ellipse is not measurable to better
+//     than several degrees; the rotation covariance is that of the tracked object pose
+//     when given, else NaN = unknown); residual = RMS of the reprojection residuals.
+//
+// Manual mode (findHoleManual): the operator's pixels (raw, distorted) are triangulated
+// the same way, with covariance options.manual_sigma_px^2 I per pixel, no bias correction
+// (a click aims at the centre it sees, i.e. at the ellipse centre; the bias is below click
+// precision).
+//
+// Errors: an unknown feature (or one that is not a hole) throws std::invalid_argument
+// listing the holes of the DB; invalid options throw std::invalid_argument. Everything
+// found in the images is a status: kNotFound (with the reasons), kDegenerate (parallel
+// rays / behind a camera), kInvalidInput (image size not matching the calibration: the
+// message says which).
+#pragma once
+
+#include <Eigen/Core>
+#include <Eigen/Geometry>
+#include <optional>
+#include <string>
+
+#include <linework/models/camera.hpp>
+#include <linework/models/environment.hpp>
+#include <linework/models/hardware.hpp>
+#include <linework/vision/hole_detection.hpp>
+#include <linework/vision/tracked.hpp>
+
+namespace linework::vision {
+
+struct FindOptions {
+  HoleDetectionOptions detection;
+  /// Added in quadrature to each detected centre's covariance, px: measurement noise
+  /// that the ellipse fit does not see. Default 0.45 px: about the RMS error per
+  /// coordinate of detected rim centres against the truth on the rendered default scene at
+  /// 1 m (tests/vision/hole_detection_test.cpp: ~0.5-0.7 px RMS in 2-D), dominated by the
+  /// shading of the bore next to the rim, not by image noise (the fit alone says ~0.05 px);
+  /// 0 = fit only.
+  double extra_sigma_px = 0.45;
+  /// Manual mode: 1-sigma error of a clicked pixel, px.
+  double manual_sigma_px = 1.0;
+  /// Step 3 of the file comment.
+  bool correct_conic_bias = true;
+  /// Step 5: the prior entry plane as a measurement of this 1-sigma (m); 0 = off (unless
+  /// a tracked object pose with covariance is given).
+  double plane_prior_sigma_m = 0.0;
+  /// Gauss-Newton iterations of step 4.
+  int max_iterations = 10;
+  bool isValid(std::string* why = nullptr) const;
+};
+
+/// Per-camera details of a Find.
+struct FindView {
+  Ellipse predicted;        ///< Where the prior puts the rim.
+  HoleDetection detection;  ///< Auto mode only.
+  Eigen::Vector2d measured_px = Eigen::Vector2d::Constant(std::numeric_limits<double>::quiet_NaN());
+  ///< Ellipse centre (auto) or the clicked pixel (manual), raw pixels.
+  Eigen::Vector2d bias_px = Eigen::Vector2d::Zero();  ///< Conic bias removed (step 3).
+  Eigen::Matrix2d covariance_px2 =
+      Eigen::Matrix2d::Constant(std::numeric_limits<double>::quiet_NaN());
+  Eigen::Vector2d reprojection_px =
+      Eigen::Vector2d::Constant(std::numeric_limits<double>::quiet_NaN());
+  ///< Projection of the found centre.
+};
+
+struct FindSummary {
+  TrackStatus status = TrackStatus::kNotInitialised;
+  std::string message;  ///< Why, when not kOk.
+  bool manual = false;
+  FindView left, right;
+  int iterations = 0;
+  double final_cost = std::numeric_limits<double>::quiet_NaN();  ///< Weighted squared residual.
+  bool plane_prior_used = false;
+  double prior_offset_m = std::numeric_limits<double>::quiet_NaN();  ///< |found - prior centre|.
+  /// One line: status, centre in world (mm), 1-sigma (mm), residual.
+  std::string report() const;
+};
+
+struct FindResult {
+  TrackedPoint centre_left;   ///< Frame "left_camera".
+  TrackedPoint centre_world;  ///< Frame "world".
+  TrackedPose hole_left;      ///< T_left_hole, feature axes.
+  TrackedPose hole_world;     ///< T_world_hole.
+  FindSummary summary;
+  bool ok() const { return summary.status == TrackStatus::kOk; }
+};
+
+/// The hole features of `scene`, comma separated (for messages).
+std::string holeNames(const models::Environment& scene);
+
+/// Auto mode; see the file comment. `object_pose` (optional) is a tracked pose of the
+/// object that owns the feature, in "world" or in "left_camera".
+FindResult findHole(const models::StereoRig& rig, const models::Image& left,
+                    const models::Image& right, const models::Environment& scene,
+                    const std::string& feature, const Eigen::Isometry3d& T_world_left,
+                    const FindOptions& options = {}, const TrackedPose* object_pose = nullptr);
+
+/// Manual mode: the hole centre's raw pixel in each image.
+FindResult findHoleManual(const models::StereoRig& rig, const Eigen::Vector2d& pixel_left,
+                          const Eigen::Vector2d& pixel_right, const models::Environment& scene,
+                          const std::string& feature, const Eigen::Isometry3d& T_world_left,
+                          const FindOptions& options = {});
+
+/// Writes a successful Find into the DB: the feature's world pose becomes
+/// result.hole_world.T_frame_obj (Environment::setWorldPose). When the DB refuses that
+/// (a drilled hole moved more than 10 mm off its face), the owning object is translated
+/// by the same displacement instead. Returns a sentence saying what was updated. Throws
+/// std::invalid_argument when the result is not ok.
+std::string updateEnvironment(models::Environment& scene, const std::string& feature,
+                              const FindResult& result);
+
+}  // namespace linework::vision

@@ -1,0 +1,141 @@
+// Detection of a circular hole (its entry rim) in one image, in a region predicted from a
+// prior: the ellipse the rim is expected to project to. Used by Find (find.hpp).
+//
+// What a hole looks like. The entry rim of a drilled hole in a flat face projects to an
+// ellipse. Inside it the camera sees the bore wall (lit on one side, shadowed on the
+// other) or, for a through-hole seen along its axis, what is behind: the interior is
+// NOT uniform and can be brighter or darker than the face, so the rim is an edge of
+// either polarity, and of no contrast where the interior happens to match the face.
+// At the working range the rim is small (an 18 mm hole at 1 m with f = 554 px is a
+// 10 px ellipse), so the detector works at sub-pixel level on a few tens of edge points.
+//
+// Method (detectHole):
+//  1. Grey image (mean of the channels), Gaussian blur sigma = options.blur_sigma_px
+//     (symmetric, so it moves no edge of a straight or gently curved step).
+//  2. Coarse search: a rim template with the PREDICTED shape (axes ratio and angle) is
+//     moved over centres c within options.search_radius_px of the predicted centre (grid
+//     step 0.5 px) and scales s in [1 - size_tolerance, 1 + size_tolerance] (7 steps).
+//     The score is the mean over 32 rim samples of |dI/dn|, the directional derivative
+//     across the template rim of D = |I - I_face| (falling outwards). The best (c, s) wins.
+//  3. Edge points: at options.edge_samples points of the coarse rim, the profile of
+//     -dD/dn of D = |I - I_face| (I_face the median level of a ring around the coarse rim)
+//     along the rim normal over +-options.edge_search_px is sampled every 0.25 px
+//     (bilinear intensity, central difference of half-width 0.5 px). From the outermost
+//     sample of at least max(options.min_edge_gradient_dn, 0.4 x the profile's maximum) it
+//     climbs inwards to the top of that hill (the rim, not an edge inside the bore); the
+//     edge point is where D crosses the level half-way between the interior just inside
+//     (max of D within 1.5 px) and the face outside (mean of D beyond 1.25 px), linearly
+//     interpolated: unbiased for a symmetric blur of a straight step. On a curved rim the
+//     blur shrinks the half-level contour by ~sigma^2 / (2 R) (~0.1 px here; it does not
+//     move the centre).
+//  4. Ellipse fit: an algebraic fit (OpenCV fitEllipseAMS) to start, then Gauss-Newton
+//     on the five parameters (centre, semi-axes, angle) minimising the Sampson distance
+//     (first-order geometric distance |Q(x)| / |grad Q(x)| of the conic Q) of the edge
+//     points; points farther than max(3 x 1.4826 MAD, options.min_outlier_px) from the
+//     ellipse are dropped and the fit repeated (3 rounds).
+//  5. Covariance of the centre: s^2 (J^T J)^-1 (centre block), J the Jacobian of the
+//     distances with respect to the five parameters and s^2 = sum d^2 / (n - 5) the
+//     residual variance: the first-order covariance of a least-squares fit with
+//     independent equal edge noise (correlation between neighbouring edge points through
+//     the blur is ignored, so it is optimistic by up to sqrt(blur support / spacing)).
+//  6. Acceptance (else kNotFound with the reason): at least options.min_edge_points
+//     inliers and at least options.min_inlier_fraction of the edge points found; the
+//     semi-major axis within size_tolerance of the prediction; the axis ratio b/a within
+//     options.shape_tolerance of the predicted one; the RMS distance of the inliers at
+//     most options.max_fit_rms_px; the centre inside the search region.
+//
+// The ellipse centre is not the projection of the circle centre (perspective bias of
+// conics): see projectCircle() and find.hpp, which corrects for it.
+//
+// Degenerate input: an empty or mis-sized image, a prediction that is not finite or whose
+// search region leaves the image: kInvalidInput with the reason. Never throws.
+#pragma once
+
+#include <Eigen/Core>
+#include <limits>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include <linework/models/camera.hpp>
+#include <linework/models/hardware.hpp>
+
+namespace linework::vision {
+
+/// An ellipse in pixel coordinates: centre, semi-axes a >= b > 0, and the angle of the
+/// major axis from +u towards +v, radians. Points: centre + a cos(t) e1 + b sin(t) e2
+/// with e1 = (cos angle, sin angle), e2 = (-sin angle, cos angle).
+struct Ellipse {
+  Eigen::Vector2d centre_px = Eigen::Vector2d::Constant(std::numeric_limits<double>::quiet_NaN());
+  double semi_major_px = std::numeric_limits<double>::quiet_NaN();
+  double semi_minor_px = std::numeric_limits<double>::quiet_NaN();
+  double angle_rad = 0.0;
+
+  bool isFinite() const;
+  Eigen::Vector2d pointAt(double t) const;
+  /// Outward unit normal at pointAt(t).
+  Eigen::Vector2d normalAt(double t) const;
+  /// Symmetric 3x3 conic C with [u v 1] C [u v 1]^T = 0 on the ellipse, < 0 inside,
+  /// scaled so that C(2, 2) = -1 at the centre frame (i.e. Q = (x/a)^2 + (y/b)^2 - 1 in
+  /// the ellipse's own axes).
+  Eigen::Matrix3d conic() const;
+};
+
+/// The image of a circle through a camera (with its lens distortion).
+struct CircleProjection {
+  bool ok = false;  ///< False when a rim point is behind the camera or unprojectable.
+  Ellipse ellipse;  ///< Least-squares ellipse through the projected rim.
+  Eigen::Vector2d centre_px = Eigen::Vector2d::Constant(std::numeric_limits<double>::quiet_NaN());
+  ///< Projection of the circle's centre; ellipse.centre_px - centre_px is the perspective
+  ///< (and distortion) bias of the ellipse centre.
+};
+
+/// Projects the circle of `radius_m` about `centre_cam` (camera frame, metres) in the plane
+/// of unit normal `normal_cam`: `samples` rim points projected with camera.project (lens
+/// distortion included), and the ellipse fitted to them (the same Gauss-Newton fit as
+/// detectHole, exact for an undistorted camera since a circle projects to a conic).
+CircleProjection projectCircle(const models::PinholeCamera& camera,
+                               const Eigen::Vector3d& centre_cam, const Eigen::Vector3d& normal_cam,
+                               double radius_m, int samples = 72);
+
+struct HoleDetectionOptions {
+  double blur_sigma_px = 0.8;         ///< Gaussian pre-blur, px (0: none).
+  double search_radius_px = 15.0;     ///< How far from the predicted centre the hole may be.
+  double size_tolerance = 0.2;        ///< Relative size error of the prediction accepted.
+  double shape_tolerance = 0.3;       ///< Accepted |b/a - (b/a)_predicted|.
+  int edge_samples = 48;              ///< Edge search normals along the rim.
+  double edge_search_px = 2.5;        ///< Half length of each edge search, px.
+  double min_edge_gradient_dn = 4.0;  ///< Weakest edge kept, grey levels per pixel.
+  int min_edge_points = 10;           ///< Fewest inlier edge points accepted.
+  double min_inlier_fraction = 0.5;   ///< Of the edge points found.
+  double min_outlier_px = 0.35;       ///< Outlier threshold floor, px.
+  double max_fit_rms_px = 0.5;        ///< Largest RMS distance of the inliers, px.
+
+  /// True when usable; on false `why` says which field is wrong.
+  bool isValid(std::string* why = nullptr) const;
+};
+
+enum class HoleDetectionStatus { kOk, kNotFound, kInvalidInput };
+std::string_view toString(HoleDetectionStatus status);
+
+struct HoleDetection {
+  HoleDetectionStatus status = HoleDetectionStatus::kInvalidInput;
+  std::string reason;  ///< Why it was not found / refused; empty when ok.
+  Ellipse ellipse;     ///< The fitted rim (when edge points were fitted, even if rejected).
+  /// First-order covariance of ellipse.centre_px, px^2 (file comment, step 5).
+  Eigen::Matrix2d centre_covariance_px2 =
+      Eigen::Matrix2d::Constant(std::numeric_limits<double>::quiet_NaN());
+  double fit_rms_px = std::numeric_limits<double>::quiet_NaN();  ///< Inliers' RMS distance.
+  double contrast_dn = 0.0;  ///< Mean |dI/dn| of the inlier edge points, grey levels / px.
+  int edge_points = 0;       ///< Edge points found (step 3).
+  int inliers = 0;           ///< Edge points kept by the fit (step 4).
+  std::vector<Eigen::Vector2d> edge_points_px;  ///< The inliers, for overlays.
+  bool ok() const { return status == HoleDetectionStatus::kOk; }
+};
+
+/// Detects the rim of a hole predicted at `predicted` in `image` (1 or 3 channels, 8 bit).
+/// See the file comment. Never throws.
+HoleDetection detectHole(const models::Image& image, const Ellipse& predicted,
+                         const HoleDetectionOptions& options = {});
+
+}  // namespace linework::vision
