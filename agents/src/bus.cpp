@@ -261,9 +261,18 @@ struct Broker::Impl {
     out.push_back(std::move(frames[2]));
     out.push_back(std::move(frames[3]));
     out.push_back(std::move(frames[4]));
+    // Counted before the send so that a peer that has the message also sees it counted.
+    {
+      std::lock_guard lock(stats_mutex);
+      ++stats.routed;
+    }
     try {
       zmq::send_multipart(router, out, zmq::send_flags::dontwait);
     } catch (const zmq::error_t& e) {
+      {
+        std::lock_guard lock(stats_mutex);
+        --stats.routed;
+      }
       if (e.num() == EHOSTUNREACH) {
         sendReject(from, id_text, "no agent named '" + to + "' is connected");
       } else {
@@ -271,21 +280,19 @@ struct Broker::Impl {
       }
       return;
     }
-    std::lock_guard lock(stats_mutex);
-    ++stats.routed;
   }
 
   void forward(zmq::socket_t& from, zmq::socket_t& to, bool count) {
     std::vector<zmq::message_t> frames;
     if (!zmq::recv_multipart(from, std::back_inserter(frames), zmq::recv_flags::dontwait)) return;
+    if (count) {  // counted before the send, as routed messages are
+      std::lock_guard lock(stats_mutex);
+      ++stats.state;
+    }
     try {
       zmq::send_multipart(to, frames, zmq::send_flags::dontwait);
     } catch (const zmq::error_t&) {
-      return;  // PUB/SUB drops when a subscriber is slow; state is periodic.
-    }
-    if (count) {
-      std::lock_guard lock(stats_mutex);
-      ++stats.state;
+      // PUB/SUB drops when a subscriber is slow; state is periodic.
     }
   }
 
