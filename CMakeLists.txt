@@ -36,6 +36,12 @@ find_package(mujoco 2.2 REQUIRED)
 find_package(OpenGL REQUIRED COMPONENTS OpenGL EGL)
 find_package(apriltag REQUIRED)
 find_package(Ceres 2 REQUIRED)
+# Debian's CeresTargets point Ceres::ceres at the static libceres.a. Linked into our shared
+# libraries, its Eigen template instances merge with ours, and under ASan the merged
+# allocate/free pair did not match (ceres::Covariance). Link the shared libceres.so.
+find_library(LINEWORK_CERES_SHARED NAMES libceres.so ceres REQUIRED)
+set_target_properties(Ceres::ceres PROPERTIES IMPORTED_LOCATION "${LINEWORK_CERES_SHARED}"
+                                              IMPORTED_LOCATION_RELEASE "${LINEWORK_CERES_SHARED}")
 find_package(nlohmann_json 3 REQUIRED)
 # VISPConfig.cmake overwrites CMAKE_CXX_STANDARD (17) and appends -fopenmp, -fPIC and
 # coverage flags to the global CMAKE_CXX_FLAGS*; keep ours.

@@ -520,10 +520,12 @@ std::vector<Eigen::Vector3d> targetPoints(const TargetSpec& spec) {
       for (int gr = 0; gr < 2 * spec.rows; ++gr)
         for (int gc = 0; gc < 2 * spec.cols; ++gc) p.push_back(gridPoint(spec, gc, gr));
       break;
-    case TargetKind::kCharuco:
-      for (const cv::Point3f& q : charucoBoard(spec)->chessboardCorners)
-        p.emplace_back(q.x, q.y, q.z);
+    case TargetKind::kCharuco: {
+      // Keep the board alive: a range-for over a member of a temporary would dangle.
+      const auto board = charucoBoard(spec);
+      for (const cv::Point3f& q : board->chessboardCorners) p.emplace_back(q.x, q.y, q.z);
       break;
+    }
   }
   return p;
 }

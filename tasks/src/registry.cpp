@@ -602,9 +602,11 @@ void CommandRegistry::loadPlugin(const std::string& path) {
   }
   for (const auto& [name, e] : staged.entries_) {
     if (const auto it = entries_.find(name); it != entries_.end()) {
-      staged.entries_.clear();
-      throw std::invalid_argument(who + ": command '" + name + "' is already registered (" +
+      // The message first: `name` lives in staged.entries_, which clear() frees.
+      std::invalid_argument error(who + ": command '" + name + "' is already registered (" +
                                   it->second.origin + ")");
+      staged.entries_.clear();
+      throw error;
     }
   }
   for (auto& [name, e] : staged.entries_) {
