@@ -383,6 +383,21 @@ void commonPoints(const ViewData& v, std::vector<cv::Point3f>& obj, std::vector<
   }
 }
 
+/// The common corners of every view that has at least 6 (cv::stereoCalibrate's input).
+void stereoCorrespondences(const Model& M, std::vector<std::vector<cv::Point3f>>& obj,
+                           std::vector<std::vector<cv::Point2f>>& l,
+                           std::vector<std::vector<cv::Point2f>>& r) {
+  for (const ViewData& v : M.views) {
+    std::vector<cv::Point3f> o;
+    std::vector<cv::Point2f> a, b;
+    commonPoints(v, o, a, b);
+    if (o.size() < 6) continue;
+    obj.push_back(o);
+    l.push_back(a);
+    r.push_back(b);
+  }
+}
+
 double modelCost(const Model& M, int* n = nullptr) {
   double s = 0;
   int count = 0;
@@ -440,15 +455,7 @@ CalibrationResult calibrate(const std::vector<CalibrationView>& views, const Tar
       res.camera_results[1].mono_rms_px = initCamera(M, 1, opt, &rvecs_r, &tvecs_r);
       std::vector<std::vector<cv::Point3f>> obj;
       std::vector<std::vector<cv::Point2f>> l, r;
-      for (const ViewData& v : M.views) {
-        std::vector<cv::Point3f> o;
-        std::vector<cv::Point2f> a, b;
-        commonPoints(v, o, a, b);
-        if (o.size() < 6) continue;
-        obj.push_back(o);
-        l.push_back(a);
-        r.push_back(b);
-      }
+      stereoCorrespondences(M, obj, l, r);
       if (obj.empty())
         throw std::invalid_argument(
             "calibration: no view where both cameras see at least 6 common corners");
@@ -822,15 +829,7 @@ OpenCvStereoResult calibrateStereoOpenCv(const std::vector<CalibrationView>& vie
   initCamera(M, 1, opt);
   std::vector<std::vector<cv::Point3f>> obj;
   std::vector<std::vector<cv::Point2f>> l, r;
-  for (const ViewData& v : M.views) {
-    std::vector<cv::Point3f> o;
-    std::vector<cv::Point2f> a, b;
-    commonPoints(v, o, a, b);
-    if (o.size() < 6) continue;
-    obj.push_back(o);
-    l.push_back(a);
-    r.push_back(b);
-  }
+  stereoCorrespondences(M, obj, l, r);
   cv::Mat K1 = cvK(M.intr[0]), D1 = cvD(M.intr[0]), K2 = cvK(M.intr[1]), D2 = cvD(M.intr[1]);
   cv::Mat R, T, E, F;
   int flags = cv::CALIB_USE_INTRINSIC_GUESS;
