@@ -80,6 +80,7 @@ add_subdirectory(sim)
 add_subdirectory(servo)
 add_subdirectory(tasks)
 add_subdirectory(agents)
+add_subdirectory(system)
 add_subdirectory(apps)
 
 if(LINEWORK_BUILD_TESTS)

@@ -12,10 +12,17 @@ add_executable(linework
   src/calibrate_handeye_command.cpp
   src/find_command.cpp
   src/track_command.cpp
-  src/tasks_command.cpp)
+  src/tasks_command.cpp
+  src/tasks_teach_command.cpp
+  src/run_command.cpp
+  src/agent_command.cpp
+  src/replay_command.cpp
+  src/eval_command.cpp
+  src/tune_vf_command.cpp)
 # opencv_imgcodecs: `linework render` writes its PNG with cv::imwrite.
 target_link_libraries(linework PRIVATE linework::models linework::calibration linework::sim
                       linework::datasets linework::vision linework::servo linework::tasks
+                      linework::agents linework::system
                       CLI11::CLI11 opencv_core opencv_imgcodecs)
 target_compile_definitions(linework PRIVATE LINEWORK_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 target_compile_options(linework PRIVATE -Wall -Wextra)

@@ -52,3 +52,20 @@ target_compile_definitions(vision_tracker_bench PRIVATE LINEWORK_BENCH_SOURCE_DI
 # against a bare ZeroMQ REQ/REP round trip on loopback TCP.
 add_executable(agents_bus_bench agents_bus_bench.cpp)
 target_link_libraries(agents_bus_bench PRIVATE linework::agents cppzmq benchmark::benchmark)
+
+add_executable(servo_move_vf_bench servo_move_vf_bench.cpp)
+target_link_libraries(servo_move_vf_bench PRIVATE linework::servo linework::sim linework::calibration
+                      benchmark::benchmark)
+target_include_directories(servo_move_vf_bench PRIVATE ${PROJECT_SOURCE_DIR}/tests)
+
+add_executable(servo_move_fc_bench servo_move_fc_bench.cpp)
+target_link_libraries(servo_move_fc_bench PRIVATE linework::servo linework::sim benchmark::benchmark)
+target_include_directories(servo_move_fc_bench PRIVATE ${PROJECT_SOURCE_DIR}/tests)
+
+# `linework replay --rate max` on the sample dataset: frames/s, real-time factor, CPU per frame.
+add_executable(datasets_replay_bench datasets_replay_bench.cpp)
+target_link_libraries(datasets_replay_bench PRIVATE linework::datasets)
+target_compile_definitions(datasets_replay_bench PRIVATE
+                           LINEWORK_BENCH_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+                           LINEWORK_BENCH_EXE="$<TARGET_FILE:linework>")
+add_dependencies(datasets_replay_bench linework)

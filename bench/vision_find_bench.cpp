@@ -8,15 +8,112 @@
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
+#include <string>
 #include <vector>
 
 #include <linework/vision/find.hpp>
 
 #include "vision/find_sim.hpp"
 
+namespace {
+
+/// The main job's case: the robot's present state, default perturbations, seeded draws.
+void defaultState(int n, bool verbose) {
+  namespace lv = linework::vision;
+  const linework::testing::PerturbedFindSim sim;
+  const Eigen::Isometry3d T_world_left = sim.believedWorldLeft();
+  int found = 0, within1 = 0, within3 = 0, inside95 = 0;
+  double nees = 0, range = 0;
+  std::vector<double> errors, ideal_errors, pixel_errors;
+  int correct = 0;
+  for (int trial = 0; trial < n; ++trial) {
+    const auto d = sim.draw(5000 + trial);
+    const Eigen::Vector3d truth = d.trueHole().translation();
+    range = (T_world_left.inverse() * truth).norm();
+    const auto r = lv::findHole(sim.rig, d.frame.left, d.frame.right, sim.nominal,
+                                linework::testing::PerturbedFindSim::kFeature, T_world_left);
+    // Where the hole truly is in each image (true rig and pose), and what a Find with those
+    // exact pixels would give through the believed calibration (the calibration's share).
+    const auto true_rig = linework::sim::perturbRig(sim.rig, d.perturbation);
+    const Eigen::Vector3d h_left = d.T_world_left_true.inverse() * truth;
+    const Eigen::Vector3d n_left =
+        d.T_world_left_true.linear().transpose() * d.trueHole().linear().col(2);
+    const auto tl = lv::projectCircle(true_rig.left, h_left, n_left, 0.009);
+    const auto tr = lv::projectCircle(true_rig.right, true_rig.T_right_left() * h_left,
+                                      true_rig.T_right_left().linear() * n_left, 0.009);
+    const auto ideal =
+        lv::findHoleManual(sim.rig, tl.ellipse.centre_px, tr.ellipse.centre_px, sim.nominal,
+                           linework::testing::PerturbedFindSim::kFeature, T_world_left);
+    const double ideal_error = (ideal.centre_left.p_m - h_left).norm();
+    ideal_errors.push_back(ideal_error);
+    if (verbose) {
+      std::printf("trial %d: %s\n", trial, r.summary.report().c_str());
+      std::printf(
+          "   true ellipse centres L (%.2f, %.2f) R (%.2f, %.2f); exact pixels through "
+          "the believed calibration: %.2f mm\n",
+          tl.ellipse.centre_px.x(), tl.ellipse.centre_px.y(), tr.ellipse.centre_px.x(),
+          tr.ellipse.centre_px.y(), 1e3 * ideal_error);
+    }
+    if (!r.ok()) continue;
+    const double px_l = (r.summary.left.measured_px - tl.ellipse.centre_px).norm();
+    const double px_r = (r.summary.right.measured_px - tr.ellipse.centre_px).norm();
+    pixel_errors.push_back(std::max(px_l, px_r));
+    correct += std::max(px_l, px_r) < 1.0;
+    if (verbose) std::printf("   pixel error L %.2f R %.2f px\n", px_l, px_r);
+    ++found;
+    // The truth in the BELIEVED world frame: Find reports through T_world_left (nominal),
+    // so a camera mount error moves its answer; compare in the true left camera frame.
+    const Eigen::Vector3d truth_left = d.T_world_left_true.inverse() * truth;
+    const Eigen::Vector3d e = r.centre_left.p_m - truth_left;
+    errors.push_back(e.norm());
+    within1 += e.norm() <= 1e-3;
+    within3 += e.norm() <= 3e-3;
+    const double m2 = e.dot(r.centre_left.covariance_m2.inverse() * e);
+    nees += m2;
+    inside95 += m2 <= 7.815;
+    if (verbose)
+      std::printf("   error (left camera) %.2f mm (%.2f %.2f %.2f), NEES %.2f\n", 1e3 * e.norm(),
+                  1e3 * e.x(), 1e3 * e.y(), 1e3 * e.z(), m2);
+  }
+  std::sort(errors.begin(), errors.end());
+  std::sort(ideal_errors.begin(), ideal_errors.end());
+  std::sort(pixel_errors.begin(), pixel_errors.end());
+  std::printf(
+      "default state: found with both centres within 1 px of the true ellipse centres: %d of "
+      "%d; pixel error (worse image) median %.2f px, max %.2f px; exact pixels through the "
+      "believed calibration: median %.1f mm, max %.1f mm (the calibration/intrinsics share)\n",
+      correct, n, pixel_errors.empty() ? NAN : pixel_errors[pixel_errors.size() / 2],
+      pixel_errors.empty() ? NAN : pixel_errors.back(), 1e3 * ideal_errors[ideal_errors.size() / 2],
+      1e3 * ideal_errors.back());
+  const double med = errors.empty() ? NAN : 1e3 * errors[errors.size() / 2];
+  const double mx = errors.empty() ? NAN : 1e3 * errors.back();
+  std::printf(
+      "default robot state, default perturbations (hole %.2f m from the left camera): %d "
+      "trials, found %d (%.0f%%), within 1 mm %d, within 3 mm %d (in the true left camera "
+      "frame); median error %.2f mm, max %.2f mm; mean NEES %.2f (3 expected), chi2(3) 95%% "
+      "fraction %.2f\n",
+      range, n, found, 100.0 * found / n, within1, within3, med, mx, nees / std::max(1, found),
+      static_cast<double>(inside95) / std::max(1, found));
+}
+
+}  // namespace
+
 int main(int argc, char** argv) {
   namespace lv = linework::vision;
   const int n = argc > 1 ? std::atoi(argv[1]) : 100;
+  const std::string what = argc > 2 ? argv[2] : "all";
+  const bool verbose_view = what == "view-verbose";
+  if (what != "all" && what != "view" && what != "default" && what != "default-verbose" &&
+      !verbose_view) {
+    std::fprintf(stderr,
+                 "usage: vision_find_bench [trials] [all|view|view-verbose|default|"
+                 "default-verbose]\n");
+    return 2;
+  }
+  if (what == "all" || what == "default" || what == "default-verbose") {
+    defaultState(n, what == "default-verbose");
+    if (what != "all") return 0;
+  }
   linework::testing::FindSim sim;
   std::mt19937_64 rng(20261213);
   const Eigen::Vector3d truth = sim.trueHole().translation();
@@ -27,7 +124,7 @@ int main(int argc, char** argv) {
   for (const int mode : {0, 1}) {
     const double plane_sigma = mode == 1 ? 0.0005 : 0.0;
     int found = 0, within = 0, inside95 = 0;
-    double nees = 0;
+    double nees = 0, signed_depth = 0;
     std::vector<double> errors, depth_errors;
     rng.seed(20261213);
     for (int trial = 0; trial < n; ++trial) {
@@ -51,9 +148,21 @@ int main(int argc, char** argv) {
       const auto r = lv::findHole(sim.rig, frame.left, frame.right, sim.nominal,
                                   linework::testing::FindSim::kFeature, T_world_left, options,
                                   mode == 1 ? &arm : nullptr);
+      if (verbose_view && !r.ok())
+        std::printf("  trial %d: %s\n", trial, r.summary.report().c_str());
       if (!r.ok()) continue;
       ++found;
       const Eigen::Vector3d e = r.centre_world.p_m - truth;
+      signed_depth += (T_world_left.linear().transpose() * e).z();
+      if (verbose_view)
+        std::printf("  trial %d: error (left axes) %s mm\n", trial,
+                    [&] {
+                      char b[80];
+                      const Eigen::Vector3d el = 1e3 * (T_world_left.linear().transpose() * e);
+                      std::snprintf(b, sizeof b, "%.2f %.2f %.2f", el.x(), el.y(), el.z());
+                      return std::string(b);
+                    }()
+                        .c_str());
       errors.push_back(e.norm());
       depth_errors.push_back(std::abs((T_world_left.linear().transpose() * e).z()));
       within += e.norm() <= 1e-3;
@@ -74,11 +183,13 @@ int main(int argc, char** argv) {
     std::printf(
         "%s: %d trials, found %d (%.0f%%), within 1 mm %d (%.0f%% of trials); error "
         "RMS %.2f mm (depth RMS %.2f mm), median %.2f, 95%% %.2f, max %.2f mm; mean NEES %.2f "
-        "(3 expected), chi2(3) 95%% fraction %.2f\n",
+        "(3 expected), chi2(3) 95%% fraction %.2f; mean signed depth error %.2f mm\n",
         plane_sigma > 0 ? "with a tracked crossarm (0.5 mm, 0.2 deg)" : "stereo only", n, found,
         100.0 * found / n, within, 100.0 * within / n, 1e3 * std::sqrt(rms / std::max(1, found)),
         1e3 * std::sqrt(rms_depth / std::max(1, found)), pct(0.5), pct(0.95), pct(1.0),
-        nees / std::max(1, found), static_cast<double>(inside95) / std::max(1, found));
+        nees / std::max(1, found), static_cast<double>(inside95) / std::max(1, found),
+        1e3 * signed_depth / std::max(1, found));
+    if (verbose_view) break;
   }
   return 0;
 }

@@ -11,7 +11,8 @@ linework_add_module(sim
     src/perturbation.cpp
     src/targets.cpp
     src/synth.cpp
-  PUBLIC_DEPS linework::models
+    src/servo_features.cpp
+  PUBLIC_DEPS linework::models linework::vision
   PRIVATE_DEPS linework::datasets mujoco::mujoco OpenGL::EGL OpenGL::OpenGL yaml-cpp apriltag::apriltag
                opencv_core opencv_imgproc opencv_imgcodecs opencv_calib3d)
 # The YAML helpers of models/src are private to models; sim reads its perturbation

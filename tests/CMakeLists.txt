@@ -71,3 +71,32 @@ linework_add_test(apps_tasks_cli_test SOURCES apps/tasks_cli_test.cpp LABELS app
 target_compile_definitions(apps_tasks_cli_test PRIVATE
                            LINEWORK_TEST_PLUGIN="$<TARGET_FILE:linework_test_plugin>")
 add_dependencies(apps_tasks_cli_test linework_test_plugin)
+linework_add_test(servo_pose_streamer_test SOURCES servo/pose_streamer_test.cpp
+                  DEPS linework::servo linework::sim LABELS servo)
+linework_add_test(apps_tasks_teach_cli_test SOURCES apps/tasks_teach_cli_test.cpp LABELS apps RUNS_CLI)
+
+linework_add_test(servo_move_vf_test SOURCES servo/move_vf_test.cpp
+                  DEPS linework::servo linework::sim linework::calibration LABELS servo)
+linework_add_test(apps_tune_vf_cli_test SOURCES apps/tune_vf_cli_test.cpp LABELS apps RUNS_CLI)
+
+linework_add_test(servo_move_fc_test SOURCES servo/move_fc_test.cpp
+                  DEPS linework::servo linework::sim LABELS servo)
+
+# Datasets: recorder and run folders, evaluation, importers, and the
+# replay/eval/import CLI on the committed sample dataset (datasets/samples/default_sweep).
+linework_add_test(datasets_recorder_test SOURCES datasets/recorder_test.cpp
+                  DEPS linework::datasets LABELS datasets)
+linework_add_test(datasets_evaluation_test SOURCES datasets/evaluation_test.cpp
+                  DEPS linework::datasets LABELS datasets)
+linework_add_test(datasets_import_test SOURCES datasets/import_test.cpp
+                  DEPS linework::datasets linework::calibration opencv_core opencv_imgcodecs
+                  LABELS datasets)
+linework_add_test(apps_datasets_cli_test SOURCES apps/datasets_cli_test.cpp
+                  DEPS linework::datasets nlohmann_json::nlohmann_json LABELS apps datasets RUNS_CLI)
+
+linework_add_test(system_test SOURCES system/system_test.cpp
+                  DEPS linework::system linework::agents linework::tasks nlohmann_json::nlohmann_json
+                  LABELS system)
+linework_add_test(apps_run_cli_test SOURCES apps/run_cli_test.cpp
+                  DEPS linework::system linework::agents nlohmann_json::nlohmann_json
+                  LABELS system apps RUNS_CLI)

@@ -36,5 +36,19 @@ void addFindCommand(CLI::App& app, CommandSet& commands);
 void addTrackCommand(CLI::App& app, CommandSet& commands);
 /// `linework tasks list|show|check` (tasks_command.cpp).
 void addTasksCommands(CLI::App& app, CommandSet& commands);
+/// `linework tasks teach` (tasks_teach_command.cpp), under `tasks`.
+void addTasksTeachCommand(CLI::App& tasks, CommandSet& commands);
+/// `linework run` (run_command.cpp).
+void addRunCommand(CLI::App& app, CommandSet& commands);
+/// `linework agent|send|mmi` (agent_command.cpp).
+void addAgentCommands(CLI::App& app, CommandSet& commands);
+/// `linework replay` (replay_command.cpp).
+void addReplayCommand(CLI::App& app, CommandSet& commands);
+/// `linework eval` (eval_command.cpp).
+void addEvalCommand(CLI::App& app, CommandSet& commands);
+/// `linework dataset import` (dataset_commands.cpp).
+void addDatasetImportCommand(CLI::App& dataset, CommandSet& commands);
+/// `linework tune-vf` (tune_vf_command.cpp).
+void addTuneVfCommand(CLI::App& app, CommandSet& commands);
 
 }  // namespace linework::apps

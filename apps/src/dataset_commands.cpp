@@ -1,12 +1,19 @@
+#include <CLI/CLI.hpp>
+#include <array>
+#include <cstdio>
+#include <filesystem>
 #include <iostream>
+#include <memory>
 #include <stdexcept>
 
 #include <linework/calibration/calibration_file.hpp>
 #include <linework/datasets/dataset.hpp>
+#include <linework/datasets/import.hpp>
 #include <linework/models/environment.hpp>
 #include <linework/models/robot.hpp>
 #include <linework/sim/synth.hpp>
 
+#include "command_set.hpp"
 #include "commands.hpp"
 
 namespace linework::apps {
@@ -64,6 +71,169 @@ int datasetShow(const std::string& dir, bool decode_images) {
             << ds.groundTruthPoints().size() << " points\n"
             << (decode_images ? "  every image decoded\n" : "");
   return 0;
+}
+
+}  // namespace linework::apps
+
+// `linework dataset import` and `linework dataset convert` (datasets/import.hpp):
+//
+//   linework dataset import --format sequence --left PATTERN [--right PATTERN --calib FILE]
+//                           [--intrinsics fx,fy,cx,cy | --calib FILE] [--poses PATTERN
+//                           --pose-kind cam_obj|world_cam --object NAME] [--first N --last M]
+//                           [--rate HZ | --stamps FILE] [--gray] --out DIR [--overwrite]
+//   linework dataset import --format euroc EUROC_DIR [--max-frames N --step K] --out DIR
+//   linework dataset convert DIR --out DIR2 [--gray] [--from N --to M]
+namespace linework::apps {
+
+namespace {
+
+struct DatasetImportArgs {
+  std::string format;
+  std::string source;
+  std::string left, right, poses, pose_kind = "cam_obj", object = "object";
+  std::string camera_name = "stereo_left";
+  std::string calib, intrinsics, stamps;
+  int first = 0, last = -1;
+  double rate_hz = 10.0;
+  std::int64_t max_frames = -1;
+  int step = 1;
+  bool gray = false;
+  std::string name;
+  std::string out;
+  bool overwrite = false;
+};
+
+void checkOut(const std::string& out, bool overwrite) {
+  namespace fs = std::filesystem;
+  if (!overwrite &&
+      (fs::exists(fs::path(out) / "dataset.yaml") || fs::exists(fs::path(out) / "frames.csv"))) {
+    throw std::invalid_argument(out + ": already holds a dataset (give --overwrite)");
+  }
+}
+
+int runDatasetImport(const DatasetImportArgs& a) {
+  checkOut(a.out, a.overwrite);
+  datasets::ImportSummary summary;
+  if (a.format == "sequence") {
+    if (!a.source.empty()) {
+      throw std::invalid_argument("--format sequence takes no SOURCE folder ('" + a.source +
+                                  "'): give --left PATTERN");
+    }
+    datasets::SequenceImportOptions o;
+    o.left_pattern = a.left;
+    o.right_pattern = a.right;
+    o.pose_pattern = a.poses;
+    if (a.pose_kind == "cam_obj") {
+      o.pose_kind = datasets::PoseFileKind::kCamObj;
+    } else if (a.pose_kind == "world_cam") {
+      o.pose_kind = datasets::PoseFileKind::kWorldCam;
+    } else {
+      throw std::invalid_argument("--pose-kind must be cam_obj or world_cam, got '" + a.pose_kind +
+                                  "'");
+    }
+    o.object_name = a.object;
+    o.camera_name = a.camera_name;
+    o.calibration_file = a.calib;
+    if (!a.intrinsics.empty()) {
+      std::array<double, 4> k{};
+      char tail = 0;
+      if (std::sscanf(a.intrinsics.c_str(), "%lf,%lf,%lf,%lf%c", &k[0], &k[1], &k[2], &k[3],
+                      &tail) != 4) {
+        throw std::invalid_argument("--intrinsics must be fx,fy,cx,cy (pixels), got '" +
+                                    a.intrinsics + "'");
+      }
+      o.intrinsics_px = k;
+    }
+    o.first = a.first;
+    o.last = a.last;
+    o.rate_hz = a.rate_hz;
+    o.stamps_file = a.stamps;
+    o.gray = a.gray;
+    o.name = a.name;
+    o.created_by = "linework dataset import --format sequence --left " + a.left;
+    o.overwrite = a.overwrite;
+    summary = datasets::importSequence(o, a.out);
+  } else if (a.format == "euroc") {
+    if (a.source.empty()) throw std::invalid_argument("--format euroc needs the EuRoC folder");
+    if (!a.left.empty() || !a.right.empty() || !a.poses.empty()) {
+      throw std::invalid_argument("--left/--right/--poses are for --format sequence");
+    }
+    datasets::EurocImportOptions o;
+    o.camera_name = a.camera_name;
+    o.max_frames = a.max_frames;
+    o.step = a.step;
+    o.name = a.name;
+    o.created_by = "linework dataset import --format euroc " + a.source;
+    o.overwrite = a.overwrite;
+    summary = datasets::importEuroc(a.source, a.out, o);
+  } else {
+    throw std::invalid_argument("--format must be sequence or euroc, got '" + a.format + "'");
+  }
+  std::cout << summary.message << "\n";
+  return 0;
+}
+
+struct DatasetConvertArgs {
+  std::string in, out, name;
+  bool gray = false, overwrite = false;
+  std::int64_t from = 0, to = -1;
+};
+
+}  // namespace
+
+void addDatasetImportCommand(CLI::App& dataset, CommandSet& commands) {
+  auto a = std::make_shared<DatasetImportArgs>();
+  CLI::App* imp = dataset.add_subcommand(
+      "import", "Import an image sequence (printf pattern, pose files) or a EuRoC folder");
+  imp->add_option("--format", a->format, "sequence | euroc")->required();
+  imp->add_option("SOURCE", a->source, "EuRoC folder (the one holding mav0/)");
+  imp->add_option("--left", a->left, "sequence: left/mono images, printf pattern (Image_%04d.pgm)");
+  imp->add_option("--right", a->right, "sequence: right images pattern (stereo, needs --calib)");
+  imp->add_option("--poses", a->poses, "sequence: per-frame 4x4 row-major pose files, pattern (m)");
+  imp->add_option("--pose-kind", a->pose_kind, "cam_obj (T_cam_obj) | world_cam (T_world_cam)")
+      ->capture_default_str();
+  imp->add_option("--object", a->object, "sequence: ground-truth name of the object (cam_obj)")
+      ->capture_default_str();
+  imp->add_option("--camera-name", a->camera_name, "Ground-truth name of the left camera")
+      ->capture_default_str();
+  imp->add_option("--calib", a->calib, "sequence: calibration file (OpenCV FileStorage)");
+  imp->add_option("--intrinsics", a->intrinsics, "sequence, mono: pinhole fx,fy,cx,cy (px)");
+  imp->add_option("--first", a->first, "sequence: first frame number")->capture_default_str();
+  imp->add_option("--last", a->last, "sequence: last frame number (-1: until an image is missing)")
+      ->capture_default_str();
+  imp->add_option("--rate", a->rate_hz, "sequence: frame rate for the stamps, Hz")
+      ->capture_default_str();
+  imp->add_option("--stamps", a->stamps, "sequence: file of one stamp (s) per line");
+  imp->add_flag("--gray", a->gray, "sequence: convert colour images to gray");
+  imp->add_option("--max-frames", a->max_frames, "euroc: at most this many frames");
+  imp->add_option("--step", a->step, "euroc: every step-th stereo pair")->capture_default_str();
+  imp->add_option("--name", a->name, "Dataset name (default: the folder's name)");
+  imp->add_option("--out", a->out, "Dataset folder to write")->required();
+  imp->add_flag("--overwrite", a->overwrite, "Replace a dataset in --out");
+  commands.add(imp, [a] { return runDatasetImport(*a); });
+
+  auto c = std::make_shared<DatasetConvertArgs>();
+  CLI::App* conv = dataset.add_subcommand(
+      "convert", "Copy a dataset: a frame range, optionally converted to gray");
+  conv->add_option("DIR", c->in, "Dataset folder")->required();
+  conv->add_option("--out", c->out, "Dataset folder to write")->required();
+  conv->add_flag("--gray", c->gray, "Convert colour images to gray");
+  conv->add_option("--from", c->from, "First frame")->capture_default_str();
+  conv->add_option("--to", c->to, "Last frame (-1: the last)")->capture_default_str();
+  conv->add_option("--name", c->name, "Dataset name (default: the folder's name)");
+  conv->add_flag("--overwrite", c->overwrite, "Replace a dataset in --out");
+  commands.add(conv, [c] {
+    checkOut(c->out, c->overwrite);
+    datasets::ConvertOptions o;
+    o.gray = c->gray;
+    o.first = c->from;
+    o.last = c->to;
+    o.name = c->name;
+    o.overwrite = c->overwrite;
+    o.created_by = "linework dataset convert " + c->in + (c->gray ? " --gray" : "");
+    std::cout << datasets::convertDataset(c->in, c->out, o).message << "\n";
+    return 0;
+  });
 }
 
 }  // namespace linework::apps

@@ -125,6 +125,12 @@ int main(int argc, char** argv) {
   apps::addFindCommand(app, commands);
   apps::addTrackCommand(app, commands);
   apps::addTasksCommands(app, commands);
+  apps::addRunCommand(app, commands);
+  apps::addAgentCommands(app, commands);
+  apps::addReplayCommand(app, commands);
+  apps::addEvalCommand(app, commands);
+  apps::addDatasetImportCommand(*dataset, commands);
+  apps::addTuneVfCommand(app, commands);
 
   try {
     app.parse(argc, argv);

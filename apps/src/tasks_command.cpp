@@ -1,5 +1,5 @@
 // `linework tasks list|show|check`: the Task knowledge DB from the command line (the
-// paper's Task teaching editor, without `teach`, which needs the arm controller).
+// paper's Task teaching editor; `teach` is tasks_teach_command.cpp).
 //
 // Sheets are checked against the Robot DB and Environment DB (--robot, --scene). "Is the
 // MoveP target reachable" is answered by servo/'s inverse kinematics (servo::ArmIk:
@@ -203,7 +203,7 @@ int check(const TasksArgs& args) {
 void addTasksCommands(CLI::App& app, CommandSet& commands) {
   auto args = std::make_shared<TasksArgs>();
   CLI::App* tasks_cmd =
-      app.add_subcommand("tasks", "Task knowledge DB: list, show and check task sheets");
+      app.add_subcommand("tasks", "Task knowledge DB: list, show, check and teach task sheets");
   tasks_cmd->require_subcommand(1);
   const auto common = [&](CLI::App* sub) {
     addRobotAndScene(sub, args->robot_file, args->scene_file);
@@ -233,6 +233,8 @@ void addTasksCommands(CLI::App& app, CommandSet& commands) {
   check_cmd->add_option("FILE", args->target, "Task sheet")->required();
   common(check_cmd);
   commands.add(check_cmd, [args] { return check(*args); });
+
+  addTasksTeachCommand(*tasks_cmd, commands);
 }
 
 }  // namespace linework::apps

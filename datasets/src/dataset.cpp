@@ -327,6 +327,15 @@ void DatasetWriter::close() {
   out << YAML::Key << "depth" << YAML::Value << w.info.has_depth;
   out << YAML::Key << "depth_scale_m" << YAML::Value << csv::format(w.info.depth_scale_m);
   out << YAML::EndMap;
+  if (w.info.left_intrinsics_px) {
+    const auto& k = *w.info.left_intrinsics_px;
+    out << YAML::Key << "camera" << YAML::Value << YAML::Flow << YAML::BeginMap;
+    out << YAML::Key << "fx" << YAML::Value << csv::format(k[0]);
+    out << YAML::Key << "fy" << YAML::Value << csv::format(k[1]);
+    out << YAML::Key << "cx" << YAML::Value << csv::format(k[2]);
+    out << YAML::Key << "cy" << YAML::Value << csv::format(k[3]);
+    out << YAML::EndMap;
+  }
   out << YAML::Key << "robot" << YAML::Value << YAML::BeginMap;
   out << YAML::Key << "joints" << YAML::Value << YAML::Flow << w.info.joint_names;
   out << YAML::Key << "tool_pose" << YAML::Value << w.info.has_tool_pose;
@@ -354,7 +363,7 @@ Dataset Dataset::open(const std::string& dir, const OpenOptions& options) {
   const y::Document doc = y::load(yaml_path);
   y::rejectUnknownKeys(doc, doc.root,
                        {"format", "version", "name", "description", "created_by", "frame_count",
-                        "calibration", "images", "robot"},
+                        "calibration", "images", "camera", "robot"},
                        "dataset.yaml");
   const YAML::Node format = y::require(doc, doc.root, "format", "dataset.yaml");
   if (y::asString(doc, format, "format") != kFormat) {
@@ -396,6 +405,20 @@ Dataset Dataset::open(const std::string& dir, const OpenOptions& options) {
     info.depth_scale_m = y::asDouble(doc, images["depth_scale_m"], "images.depth_scale_m");
     if (!(info.depth_scale_m > 0))
       y::fail(doc, images["depth_scale_m"], "depth_scale_m must be > 0");
+  }
+  if (const YAML::Node camera = doc.root["camera"]) {
+    y::rejectUnknownKeys(doc, camera, {"fx", "fy", "cx", "cy"}, "camera");
+    std::array<double, 4> k{};
+    const char* keys[4] = {"fx", "fy", "cx", "cy"};
+    for (int i = 0; i < 4; ++i) {
+      const YAML::Node v = y::require(doc, camera, keys[i], "camera");
+      k[i] = y::asDouble(doc, v, std::string("camera.") + keys[i]);
+      if (!std::isfinite(k[i]) || (i < 2 && !(k[i] > 0))) {
+        y::fail(doc, v,
+                std::string("camera.") + keys[i] + " must be finite" + (i < 2 ? " and > 0" : ""));
+      }
+    }
+    info.left_intrinsics_px = k;
   }
   if (const YAML::Node robot = doc.root["robot"]) {
     y::rejectUnknownKeys(doc, robot, {"joints", "tool_pose"}, "robot");

@@ -1,5 +1,6 @@
 # Perturbation spec "default": how the simulated lw6_boom robot, its stereo pair and the
-# pole_crossarm scene differ from their nominal models in a typical uncalibrated setup.
+# pole_crossarm scene differ from their nominal models in a typical setup with a calibrated
+# stereo pair (uncalibrated.yaml: the same with data-sheet camera errors).
 # Format and conventions: sim/include/linework/sim/perturbation.hpp. In short:
 # - each amount is a number (fixed) or a distribution: {sigma: s}, {mean: m, sigma: s},
 #   {uniform: [a, b]}; a 3-vector is a list of three such, or one distribution for all three;
@@ -26,13 +27,22 @@ robot:
       origin: {xyz_mm: [{sigma: 0.5}, {sigma: 0.5}, {sigma: 1.0}], rotvec_deg: {sigma: 0.5}}
 
 camera:
-  # The stereo bar on its 1.4 m mast: mounting error (the whole rig moves).
+  # The stereo bar on its 1.4 m mast: mounting error (the whole rig moves). Hand-eye
+  # calibration is not assumed: this is what MoveVF's endpoint closed loop removes.
   mount: {xyz_mm: {sigma: 2.0}, rotvec_deg: {sigma: 0.3}}
-  # Right camera relative to the left one: the calibration is good but not perfect.
-  T_left_right: {xyz_mm: {sigma: 0.2}, rotvec_deg: {sigma: 0.02}}
-  # True minus calibrated intrinsics (px) and distortion.
-  left: {fx_px: {sigma: 2.0}, fy_px: {sigma: 2.0}, cx_px: {sigma: 1.5}, cy_px: {sigma: 1.5}, k1: {sigma: 0.005}}
-  right: {fx_px: {sigma: 2.0}, fy_px: {sigma: 2.0}, cx_px: {sigma: 1.5}, cy_px: {sigma: 1.5}, k1: {sigma: 0.005}}
+  # The pair is calibrated (`linework calibrate stereo`). Modelled as small independent
+  # errors: fx, fy 0.8 px (0.15 %, the calibration benchmark's focal errors), cx, cy 0.2 px,
+  # T_left_right 0.1 mm / 0.01 deg. This is an assumption, not a measurement of the lw6
+  # pair: what Find's depth needs is the disparity error (cx_left - cx_right with the
+  # rotation about y), which a stereo calibration determines much better than each cx
+  # alone (the two are correlated; README "Benchmarks" notes cx's own sd of 1.4 px for a
+  # 20-view 640x480 calibration). These values give a disparity error of about 0.3 px,
+  # 4 mm of depth at 1.5 m. sim/perturbations/uncalibrated.yaml has data-sheet errors
+  # instead (2 px, 1.5 px, 0.02 deg), under which Find's depth at 1.5 m is off by
+  # centimetres (vision/find.hpp).
+  T_left_right: {xyz_mm: {sigma: 0.1}, rotvec_deg: {sigma: 0.01}}
+  left: {fx_px: {sigma: 0.8}, fy_px: {sigma: 0.8}, cx_px: {sigma: 0.2}, cy_px: {sigma: 0.2}, k1: {sigma: 0.001}}
+  right: {fx_px: {sigma: 0.8}, fy_px: {sigma: 0.8}, cx_px: {sigma: 0.2}, cy_px: {sigma: 0.2}, k1: {sigma: 0.001}}
 
 environment:
   # Where the crossarm really is versus the Environment DB (the pole leans, the crossarm

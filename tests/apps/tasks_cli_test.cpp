@@ -36,7 +36,7 @@ TEST(TasksCli, ShowPrintsTheTypedCommandTable) {
               HasSubstr("InsertBolt (tasks/sheets/TaskOrder_InsertBolt.txt): 4 commands"));
   EXPECT_THAT(r.output, HasSubstr("MoveP -> MotionPlanner"));
   EXPECT_THAT(r.output, HasSubstr("velocity              5 cm/s  (0.05 m/s)"));
-  EXPECT_THAT(r.output, HasSubstr("xyz [m] (0, 0, -0.085)"));
+  EXPECT_THAT(r.output, HasSubstr("xyz [m] (0, 0, -0.115)"));
   EXPECT_THAT(r.output, HasSubstr("lateral_stiffness     0.5 N/mm  (500 N/m)"));
   EXPECT_THAT(r.output, ::testing::Not(HasSubstr("warning")));  // the IK is wired in
   const auto missing = runLinework("tasks show InsertNut --db tasks/sheets");

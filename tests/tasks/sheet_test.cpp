@@ -130,7 +130,7 @@ TEST(Sheet, TheShippedInsertBoltSheetIsFindMovePMoveVFMoveFC) {
   }
   const auto& vf = t.commands[2];
   EXPECT_DOUBLE_EQ(vf.number("approach"), 0.02);
-  EXPECT_DOUBLE_EQ(vf.number("timeout"), 20.0);
+  EXPECT_DOUBLE_EQ(vf.number("timeout"), 30.0);
   EXPECT_DOUBLE_EQ(vf.number("max_velocity"), 0.02);
   const auto& fc = t.commands[3];
   EXPECT_DOUBLE_EQ(fc.number("depth"), 0.02);
@@ -138,10 +138,10 @@ TEST(Sheet, TheShippedInsertBoltSheetIsFindMovePMoveVFMoveFC) {
   EXPECT_DOUBLE_EQ(fc.number("spiral_radius"), 0.003);
 }
 
-// The MoveP target puts the bolt tip 2 cm before the hole entry, on the hole axis and
-// pointing in, and the arm reaches it: a damped least-squares IK from the shipped state
-// converges within the joint limits.
-TEST(Sheet, TheInsertBoltMovePTargetIsTwoCentimetresBeforeTheHoleAndReachable) {
+// The MoveP target puts the bolt tip 5 cm before the hole entry (MoveVF then brings it to
+// 2 cm), on the hole axis and pointing in, and the arm reaches it: a damped least-squares IK from
+// the shipped state converges within the joint limits.
+TEST(Sheet, TheInsertBoltMovePTargetIsFiveCentimetresBeforeTheHoleAndReachable) {
   const CommandTable t = tasks::loadCommandTable(kSheet, registry(), context());
   const auto& movep = t.commands[1];
   const auto& env = *context().environment;
@@ -152,10 +152,10 @@ TEST(Sheet, TheInsertBoltMovePTargetIsTwoCentimetresBeforeTheHoleAndReachable) {
   const Eigen::Isometry3d T_world_tool = T_world_hole * movep.pose("target");
   const Eigen::Isometry3d T_world_tip = T_world_tool * T_tool_tip;
   // Decimal inputs, a few products: exact to ~1e-15 m.
-  EXPECT_LT((T_world_tip.translation() - Eigen::Vector3d(0.98, 0.0, 0.6)).norm(), 1e-12);
+  EXPECT_LT((T_world_tip.translation() - Eigen::Vector3d(0.95, 0.0, 0.6)).norm(), 1e-12);
   EXPECT_LT((T_world_tip.linear().col(2) - Eigen::Vector3d::UnitX()).norm(), 1e-12);
   const Eigen::Vector3d tip_in_hole = T_world_hole.inverse() * T_world_tip.translation();
-  EXPECT_NEAR(tip_in_hole.z(), -0.02, 1e-12);
+  EXPECT_NEAR(tip_in_hole.z(), -0.05, 1e-12);
   EXPECT_NEAR(tip_in_hole.head<2>().norm(), 0.0, 1e-12);
 
   // IK by damped least squares on the pose error (position m, rotation vector rad).

@@ -14,7 +14,9 @@
 
 #include <linework/calibration/calibration_file.hpp>
 #include <linework/models/environment.hpp>
+#include <linework/models/kinematics.hpp>
 #include <linework/models/robot.hpp>
+#include <linework/sim/perturbation.hpp>
 #include <linework/sim/renderer.hpp>
 #include <linework/sim/sim_camera.hpp>
 #include <linework/sim/world.hpp>
@@ -104,6 +106,64 @@ struct FindSim {
     if (camera.grab(frame) != models::DeviceStatus::kOk)
       throw std::runtime_error("FindSim: " + camera.lastError());
     return frame;
+  }
+};
+
+/// The main job's situation: the lw6_boom robot at its PRESENT state (robot.yaml), the
+/// default scene, and the truth drawn from a perturbation spec (default:
+/// sim/perturbations/default.yaml) with a seed: camera mount, intrinsics, T_left_right,
+/// CrossArm and hole errors, image noise. The Find is told the nominal models: T_world_left
+/// from the nominal kinematics of the Robot DB at the present state, the nominal
+/// calibration and the Environment DB. One World and Renderer per draw (the truth differs).
+struct PerturbedFindSim {
+  static constexpr const char* kFeature = FindSim::kFeature;
+
+  models::RobotModel robot;     ///< Nominal (what the Find is told).
+  models::Environment nominal;  ///< Nominal Environment DB.
+  models::StereoRig rig;        ///< Nominal calibration.
+  sim::PerturbationSpec spec;
+
+  explicit PerturbedFindSim(const std::string& spec_file = "sim/perturbations/default.yaml")
+      : robot(models::loadRobot(sourcePath("models/robots/lw6_boom/robot.yaml"))),
+        nominal(
+            models::Environment::load(sourcePath("models/scenes/pole_crossarm/environment.yaml"))),
+        rig(calibration::readStereoCalibration(sourcePath("models/robots/lw6_boom/stereo.yaml"))
+                .rig),
+        spec(sim::PerturbationSpec::load(sourcePath(spec_file))) {}
+
+  /// What the controller believes: the nominal left camera pose at the present state.
+  Eigen::Isometry3d believedWorldLeft() const {
+    return models::Kinematics(robot).fkWorld(robot.state, robot.stereo->frame);
+  }
+
+  struct Draw {
+    sim::Perturbation perturbation;
+    models::Environment truth;
+    Eigen::Isometry3d T_world_left_true;
+    models::StereoFrame frame;
+    Eigen::Isometry3d trueHole() const { return truth.worldPose(kFeature); }
+  };
+
+  /// Draws the truth with `seed`, builds its world and renders one stereo pair.
+  Draw draw(std::uint64_t seed) const {
+    Draw d;
+    d.perturbation = sim::drawPerturbation(spec, seed, robot, nominal);
+    d.truth = sim::perturbEnvironment(nominal, d.perturbation);
+    const models::RobotModel true_robot = sim::perturbRobot(robot, d.perturbation);
+    sim::World world = sim::World::build(true_robot, d.truth);
+    sim::RendererOptions ropt;
+    ropt.max_width_px = 2 * rig.left.width();
+    ropt.max_height_px = 2 * rig.left.height();
+    sim::Renderer renderer(world, ropt);
+    sim::SimStereoCameraOptions copt = sim::simCameraOptions(d.perturbation);
+    copt.seed = seed;
+    copt.latency_frames = 0;  // one still pair: latency does not matter here
+    sim::SimStereoCamera camera(
+        world, renderer, sim::simCameraSetup(rig, d.perturbation, robot.stereo->frame), copt);
+    if (camera.grab(d.frame) != models::DeviceStatus::kOk)
+      throw std::runtime_error("PerturbedFindSim: " + camera.lastError());
+    d.T_world_left_true = camera.trueWorldPoseLeft();
+    return d;
   }
 };
 

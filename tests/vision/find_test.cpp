@@ -82,17 +82,17 @@ TEST(Find, BlankImagesAreNotFoundWithTheReason) {
   const auto r =
       lv::findHole(s.rig, blank, blank, s.nominal, lt::FindSim::kFeature, s.viewpoint(1.0, 20, 15));
   EXPECT_EQ(r.summary.status, lv::TrackStatus::kNotFound);
-  EXPECT_THAT(r.summary.message, HasSubstr("left image"));
-  EXPECT_THAT(r.summary.message, HasSubstr("rim edge points"));
+  EXPECT_THAT(r.summary.message,
+              HasSubstr("not found: left image: no rim contrast near the predicted hole at ("));
+  EXPECT_THAT(r.summary.message, HasSubstr("; right image: no rim contrast near the predicted"));
 }
 
 TEST(Find, RenderedStereoAtOneMetre) {
   // Rendered pair, image noise 2 grey levels, seeded viewpoints at 0.9-1.1 m. What the
-  // geometry allows: with sigma = 0.3 px per centre coordinate (FindOptions default), the
-  // lateral sigma is z sigma / f ~ 0.55 mm and the depth sigma z^2 sqrt(2) sigma / (f b)
-  // ~ 2.5 mm. KNOWN SHORTFALL: the detector finds the hole in both images in only about a
-  // third to a half of these views (the bore's shading breaks the rim; see
-  // hole_detection_test), so only >= 1/3 is asserted; every found centre must be within
+  // geometry allows with FindOptions' 0.15 px per centre coordinate: lateral sigma
+  // z sigma / f ~ 0.3 mm, depth sigma z^2 sqrt(2) sigma / (f b) ~ 1.3 mm (find.hpp,
+  // "Accuracy"). Found in ~80% of the views (vision_find_bench; the rest are refused, not
+  // wrong), so >= 1/2 is asserted on this small subset; every found centre must be within
   // 5 sigma of the truth in the metric of its own covariance (Mahalanobis^2 < 25, a loose
   // bound on a chi-square of 3 dof: P(> 25) ~ 2e-5 if the covariance is right).
   auto& s = sim();
@@ -117,7 +117,7 @@ TEST(Find, RenderedStereoAtOneMetre) {
     std::printf("trial %d: error %.2f mm, mahalanobis^2 %.2f, %s\n", trial, 1e3 * e.norm(), m2,
                 r.summary.report().c_str());
   }
-  EXPECT_GE(found, n / 3) << lt::replay();
+  EXPECT_GE(found, n / 2) << lt::replay();
 }
 
 TEST(Find, UpdateEnvironmentMovesTheHole) {
@@ -165,4 +165,47 @@ TEST(Find, TrackedCrossarmPoseGivesThePlanePrior) {
   const double sx_fused = std::sqrt(fused.centre_world.covariance_m2(0, 0));
   EXPECT_LT(sx_fused, sx_alone);
   EXPECT_TRUE(fused.hole_world.covariance.allFinite());  // rotation block from the tracked pose
+}
+
+TEST(Find, AutoAtTheDefaultRobotStateUnderDefaultPerturbations) {
+  // The main job's case: lw6_boom at its present state (hole ~1.55 m from the cameras, a
+  // 6.4 x 4.6 px ellipse), default perturbations drawn per trial (CrossArm 20 mm / 1 deg,
+  // camera mount, intrinsics, image noise 1 DN), Find told the nominal models. The prior is
+  // then 10-30 px off in the images. Over 100 seeded draws (vision_find_bench 100 default)
+  // 94 are found, 93 of them on the true rim (centres 0.23 px median off the true ellipse
+  // centres; one at 3.3 px) and 6 refused (e.g. the held bolt's tip in front of the hole).
+  // Asserted: at least n - 1 of n found, and every found centre within 1 px of the true ellipse
+  // centre in both images (a wrong candidate is at least one hole diameter, ~6 px, away). The 3-D
+  // error is not asserted: with the believed (not the true) calibration, exact pixels already
+  // triangulate 5-90 mm off (cx errors of 1.5 px shift the disparity; the bench prints it).
+  const lt::PerturbedFindSim sim;
+  const Eigen::Isometry3d T_world_left = sim.believedWorldLeft();
+  const int n = lt::trials(4);
+  int found = 0;
+  for (int trial = 0; trial < n; ++trial) {
+    const std::uint64_t seed = lt::seed() + trial;
+    const auto d = sim.draw(seed);
+    const auto r = lv::findHole(sim.rig, d.frame.left, d.frame.right, sim.nominal,
+                                lt::PerturbedFindSim::kFeature, T_world_left);
+    std::printf("draw %llu: %s\n", static_cast<unsigned long long>(seed),
+                r.summary.report().c_str());
+    if (!r.ok()) {
+      EXPECT_EQ(r.summary.status, lv::TrackStatus::kNotFound);
+      continue;
+    }
+    ++found;
+    const auto true_rig = linework::sim::perturbRig(sim.rig, d.perturbation);
+    const Eigen::Vector3d h = d.T_world_left_true.inverse() * d.trueHole().translation();
+    const Eigen::Vector3d nrm =
+        d.T_world_left_true.linear().transpose() * d.trueHole().linear().col(2);
+    const auto tl = lv::projectCircle(true_rig.left, h, nrm, 0.009);
+    const auto tr = lv::projectCircle(true_rig.right, true_rig.T_right_left() * h,
+                                      true_rig.T_right_left().linear() * nrm, 0.009);
+    ASSERT_TRUE(tl.ok && tr.ok);
+    EXPECT_LT((r.summary.left.measured_px - tl.ellipse.centre_px).norm(), 1.0)
+        << "draw " << seed << lt::replay();
+    EXPECT_LT((r.summary.right.measured_px - tr.ellipse.centre_px).norm(), 1.0)
+        << "draw " << seed << lt::replay();
+  }
+  EXPECT_GE(found, n - 1) << lt::replay();
 }

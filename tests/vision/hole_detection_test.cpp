@@ -115,7 +115,29 @@ TEST(HoleDetection, BlankImageIsNotFoundWithAReason) {
   prior.semi_minor_px = 4;
   const auto d = lv::detectHole(img, prior);
   EXPECT_EQ(d.status, lv::HoleDetectionStatus::kNotFound);
-  EXPECT_THAT(d.reason, HasSubstr("rim edge points"));
+  EXPECT_EQ(d.reason,
+            "no rim contrast near the predicted hole at (40.0, 35.0): the region is uniform");
+  lv::HoleDetectionOptions edges;
+  edges.method = lv::HoleDetectionMethod::kEdges;
+  const auto e = lv::detectHole(img, prior, edges);
+  EXPECT_EQ(e.status, lv::HoleDetectionStatus::kNotFound);
+  EXPECT_THAT(e.reason, HasSubstr("rim edge points"));
+}
+
+TEST(HoleDetection, EdgeMethodFindsTheSyntheticEllipse) {
+  // The older edge-point method (HoleDetectionMethod::kEdges) on the same synthetic rim:
+  // 8-bit rounding and the blur's shrinking of the contour only (see above), 0.1 px.
+  lv::Ellipse truth;
+  truth.centre_px = {40.3, 35.7};
+  truth.semi_major_px = 6;
+  truth.semi_minor_px = 4;
+  truth.angle_rad = 0.4;
+  const lm::Image img = syntheticHole(truth, 80, 70, 120, 60);
+  lv::HoleDetectionOptions edges;
+  edges.method = lv::HoleDetectionMethod::kEdges;
+  const auto d = lv::detectHole(img, truth, edges);
+  ASSERT_TRUE(d.ok()) << d.reason;
+  EXPECT_LT((d.ellipse.centre_px - truth.centre_px).norm(), 0.1);
 }
 
 TEST(HoleDetection, BadInputIsRefused) {
@@ -143,12 +165,11 @@ TEST(HoleDetection, BadInputIsRefused) {
 TEST(HoleDetection, RenderedHoleCentreAtOneMetre) {
   // The rendered default scene from seeded viewpoints about 1 m from the hole, image noise
   // 2 grey levels. The rim is 9-11 px across; the bore's shading next to the rim moves the
-  // fitted centre by a few tenths of a pixel (measured: 0.5-0.7 px RMS in 2-D over 24 images,
-  // what FindOptions::extra_sigma_px = 0.45 px per coordinate models). Asserted: at least
-  // 75% of the images give a detection, the RMS error is below 1 px, and no accepted centre
-  // is more than 3 px off. KNOWN DEFECT: a few accepted centres are 1.5-2.2 px off (the rim
-  // is broken where the bore's shading matches the face) and the shape tests do not catch
-  // them.
+  // fitted centre by about 0.1 px (rim model; measured 0.16 px RMS in 2-D over these 10
+  // images; the older edge method gave 0.5-0.7 px). Asserted: at least 75% of the images
+  // give a detection, the RMS error is below 0.4 px (2.5x the measured, well below the
+  // edge method's), and no accepted centre is more than 1 px off (a wrong rim is at least
+  // a semi-axis, 5 px, away).
   lt::FindSim sim;
   auto rng = lt::rng();
   const Eigen::Isometry3d T_true_hole = sim.trueHole();
@@ -175,11 +196,11 @@ TEST(HoleDetection, RenderedHoleCentreAtOneMetre) {
       ++found;
       const double err = (d.ellipse.centre_px - truth.ellipse.centre_px).norm();
       sum_sq += err * err;
-      EXPECT_LT(err, 3.0) << "trial " << trial << " camera " << cam << lt::replay();
+      EXPECT_LT(err, 1.0) << "trial " << trial << " camera " << cam << lt::replay();
     }
   }
   EXPECT_GE(found, 0.75 * 2 * n) << lt::replay();
-  EXPECT_LT(std::sqrt(sum_sq / std::max(1, found)), 1.0) << lt::replay();
+  EXPECT_LT(std::sqrt(sum_sq / std::max(1, found)), 0.4) << lt::replay();
   std::printf("found %d of %d, RMS centre error %.3f px\n", found, 2 * n,
               std::sqrt(sum_sq / std::max(1, found)));
 }

@@ -2,6 +2,7 @@
 #include "linework/vision/find.hpp"
 
 #include <Eigen/Dense>
+#include <algorithm>
 #include <cmath>
 #include <sstream>
 #include <stdexcept>
@@ -285,6 +286,94 @@ FindResult solve(const models::StereoRig& rig, const Context& c, FindResult r,
   return r;
 }
 
+/// Stereo pairing of the coarse candidates (find.hpp step 2): every left x right pair is
+/// triangulated; pairs with an RMS reprojection residual above max_pair_residual_px or
+/// farther than 4 sigmas from the prior centre (laterally sigma = prior_sigma_m, along the
+/// line of sight sigma_z with the calibration's disparity error) are refused; the others are
+/// ranked by cost = -2 ln(score_l) - 2 ln(score_r) + (lateral / sigma)^2 / 2 +
+/// (along / sigma_z)^2 / 2 + (residual / 2 px)^2 / 2 and refined in that order
+/// (refineHole) until both images accept.
+void pairCandidates(const models::StereoRig& rig, const models::Image& left,
+                    const models::Image& right, const Context& c, const FindOptions& options,
+                    const HoleDetectionOptions& dl, const HoleDetectionOptions& dr,
+                    FindSummary& s) {
+  const auto& cl = s.left.detection.candidates;
+  const auto& cr = s.right.detection.candidates;
+  if (cl.empty() || cr.empty()) return;
+  struct Pair {
+    size_t i, j;
+    double cost;
+    Eigen::Vector3d p;
+  };
+  std::vector<Pair> pairs;
+  TriangulationOptions topt;
+  topt.compute_covariance = false;
+  const Eigen::Vector3d p0 = c.T_left_hole_prior.translation();
+  const double sigma = options.prior_sigma_m > 0 ? options.prior_sigma_m : 0.05;
+  const double fb = rig.left.fx() * rig.T_left_right.translation().norm();
+  const double sigma_z = std::hypot(
+      sigma, p0.squaredNorm() / std::max(1e-9, fb) * options.calibration_disparity_sigma_px);
+  const Eigen::Vector3d ray = p0.normalized();
+  constexpr double kResidualSigmaPx = 2.0;
+  for (size_t i = 0; i < cl.size(); ++i) {
+    for (size_t j = 0; j < cr.size(); ++j) {
+      if (!(cl[i].score > 0 && cr[j].score > 0)) continue;
+      const TriangulatedPoint t = triangulate(rig, cl[i].centre_px, cr[j].centre_px, topt);
+      if (!t.ok() || t.reprojection_error_px > options.max_pair_residual_px) continue;
+      const Eigen::Vector3d d = t.p_left_m - p0;
+      const double along = d.dot(ray);
+      const double lateral = (d - along * ray).norm();
+      if (lateral > 4 * sigma * std::sqrt(2.0) || std::abs(along) > 4 * sigma_z) continue;
+      const double res = t.reprojection_error_px / kResidualSigmaPx;
+      const double cost = -2 * std::log(cl[i].score) - 2 * std::log(cr[j].score) +
+                          0.5 * std::pow(lateral / sigma, 2) + 0.5 * std::pow(along / sigma_z, 2) +
+                          0.5 * res * res;
+      pairs.push_back({i, j, cost, t.p_left_m});
+    }
+  }
+  std::sort(pairs.begin(), pairs.end(),
+            [](const Pair& a, const Pair& b) { return a.cost < b.cost; });
+  // Start of the fine fit: the candidate's centre with the size and shape of the circle
+  // at the pair's triangulated depth (the prior's normal).
+  const Eigen::Isometry3d T_rl = rig.T_right_left();
+  const Eigen::Vector3d n0 = c.T_left_hole_prior.linear().col(2);
+  const auto start = [&](const Ellipse& predicted, const HoleCandidate& k, const Eigen::Vector3d& p,
+                         bool is_left) {
+    Ellipse e = predicted;
+    const CircleProjection cp =
+        is_left ? projectCircle(rig.left, p, n0, c.radius_m)
+                : projectCircle(rig.right, T_rl * p, T_rl.linear() * n0, c.radius_m);
+    if (cp.ok) e = cp.ellipse;
+    e.centre_px = k.centre_px;
+    return e;
+  };
+  int tried = 0;
+  for (const Pair& p : pairs) {
+    if (tried++ >= options.max_pairs_tried) break;
+    HoleDetection a =
+        refineHole(left, start(s.left.predicted, cl[p.i], p.p, true), s.left.predicted, dl);
+    if (!a.ok()) continue;
+    HoleDetection b =
+        refineHole(right, start(s.right.predicted, cr[p.j], p.p, false), s.right.predicted, dr);
+    if (!b.ok()) continue;
+    a.candidates = cl;
+    b.candidates = cr;
+    s.left.detection = std::move(a);
+    s.right.detection = std::move(b);
+    return;
+  }
+  // No consistent pair: report it on both sides unless a side already failed.
+  const std::string why = pairs.empty()
+                              ? "no left/right pair of rim candidates is consistent with the "
+                                "stereo geometry and the prior"
+                              : "no consistent left/right pair of rim candidates passed the fit";
+  for (FindView* v : {&s.left, &s.right}) {
+    if (!v->detection.ok()) continue;
+    v->detection.status = HoleDetectionStatus::kNotFound;
+    v->detection.reason = why;
+  }
+}
+
 std::string mm3(const Eigen::Vector3d& v) {
   char buf[96];
   std::snprintf(buf, sizeof buf, "(%.2f, %.2f, %.2f)", 1e3 * v.x(), 1e3 * v.y(), 1e3 * v.z());
@@ -306,6 +395,14 @@ bool FindOptions::isValid(std::string* why) const {
   if (!(plane_prior_sigma_m >= 0 && std::isfinite(plane_prior_sigma_m)))
     return fail("plane_prior_sigma_m must be finite and >= 0");
   if (max_iterations < 0) return fail("max_iterations must be >= 0");
+  if (!(prior_sigma_m >= 0 && std::isfinite(prior_sigma_m)))
+    return fail("prior_sigma_m must be finite and >= 0");
+  if (!(max_search_radius_px > 0 && max_search_radius_px <= 200))
+    return fail("max_search_radius_px must be in (0, 200]");
+  if (!(max_pair_residual_px > 0)) return fail("max_pair_residual_px must be > 0");
+  if (!(calibration_disparity_sigma_px >= 0 && std::isfinite(calibration_disparity_sigma_px)))
+    return fail("calibration_disparity_sigma_px must be finite and >= 0");
+  if (max_pairs_tried < 1) return fail("max_pairs_tried must be >= 1");
   return true;
 }
 
@@ -362,8 +459,23 @@ FindResult findHole(const models::StereoRig& rig, const models::Image& left,
   }
   s.left.predicted = pl.ellipse;
   s.right.predicted = pr.ellipse;
-  s.left.detection = detectHole(left, pl.ellipse, options.detection);
-  s.right.detection = detectHole(right, pr.ellipse, options.detection);
+  HoleDetectionOptions dl = options.detection, dr = options.detection;
+  if (options.prior_sigma_m > 0) {
+    const Eigen::Vector3d p0r = T_rl * p0;
+    const double fl = std::max(rig.left.fx(), rig.left.fy()),
+                 fr = std::max(rig.right.fx(), rig.right.fy());
+    dl.search_radius_px =
+        std::min(options.max_search_radius_px,
+                 std::max(dl.search_radius_px, 3 * fl * options.prior_sigma_m / p0.z()));
+    dr.search_radius_px =
+        std::min(options.max_search_radius_px,
+                 std::max(dr.search_radius_px, 3 * fr * options.prior_sigma_m / p0r.z()));
+  }
+  s.left.detection = detectHole(left, pl.ellipse, dl);
+  s.right.detection = detectHole(right, pr.ellipse, dr);
+  if (options.detection.method == HoleDetectionMethod::kRimModel) {
+    pairCandidates(rig, left, right, c, options, dl, dr, s);
+  }
   if (!s.left.detection.ok() || !s.right.detection.ok()) {
     std::string why;
     for (const auto* v : {&s.left, &s.right}) {

@@ -276,6 +276,11 @@ bool HoleDetectionOptions::isValid(std::string* why) const {
     return fail("min_inlier_fraction must be in [0, 1]");
   if (!(min_outlier_px > 0)) return fail("min_outlier_px must be > 0");
   if (!(max_fit_rms_px > 0)) return fail("max_fit_rms_px must be > 0");
+  if (!(min_contrast_dn >= 0)) return fail("min_contrast_dn must be >= 0");
+  if (!(max_model_rms_dn > 0)) return fail("max_model_rms_dn must be > 0");
+  if (!(free_shape_min_px > 0)) return fail("free_shape_min_px must be > 0");
+  if (!(fit_scale_min_px > 0)) return fail("fit_scale_min_px must be > 0");
+  if (max_candidates < 1 || max_candidates > 50) return fail("max_candidates must be in [1, 50]");
   return true;
 }
 
@@ -291,8 +296,9 @@ std::string_view toString(HoleDetectionStatus status) {
   return "unknown";
 }
 
-HoleDetection detectHole(const models::Image& image, const Ellipse& predicted,
-                         const HoleDetectionOptions& options) {
+namespace {
+HoleDetection detectHoleEdges(const models::Image& image, const Ellipse& predicted,
+                              const HoleDetectionOptions& options) {
   std::string why;
   if (!options.isValid(&why)) return refuse(HoleDetectionStatus::kInvalidInput, why);
   if (image.width <= 0 || image.height <= 0 || (image.channels != 1 && image.channels != 3) ||
@@ -550,6 +556,460 @@ HoleDetection detectHole(const models::Image& image, const Ellipse& predicted,
   }
   d.status = HoleDetectionStatus::kOk;
   return d;
+}
+}  // namespace
+
+// ---------------------------------------------------------------------------------------
+// Rim model (HoleDetectionMethod::kRimModel); see the header, "Rim model".
+namespace {
+
+/// Grey (channel mean) float copy of the image rows/cols [x0, x1] x [y0, y1] (clamped).
+cv::Mat greyRegion(const models::Image& image, int x0, int y0, int x1, int y1) {
+  cv::Mat grey(y1 - y0 + 1, x1 - x0 + 1, CV_32F);
+  for (int v = y0; v <= y1; ++v) {
+    float* row = grey.ptr<float>(v - y0);
+    for (int u = x0; u <= x1; ++u) {
+      const std::uint8_t* px =
+          image.data.data() + (static_cast<size_t>(v) * image.width + u) * image.channels;
+      row[u - x0] = image.channels == 3 ? (px[0] + px[1] + px[2]) / 3.0f : px[0];
+    }
+  }
+  return grey;
+}
+
+/// Rim geometry: centre (ROI px), semi-axes, angle, rim blur sigma.
+struct RimGeometry {
+  Eigen::Vector2d c;
+  double a, b, angle, sigma;
+};
+
+constexpr int kInteriorTerms = 6;  // 1, u, v, u^2, uv, v^2
+constexpr int kBasis = 1 + kInteriorTerms;
+
+/// Fills the basis row of pixel x: [1 - w, w, w u, w v, w u^2, w u v, w v^2], w the rim
+/// coverage Phi(-d / sigma), d the radial distance to the rim, (u, v) the normalised
+/// ellipse coordinates. `terms` limits the interior polynomial (3: affine, 6: quadratic).
+inline void basisRow(const RimGeometry& g, double ca, double sa, const Eigen::Vector2d& x,
+                     int terms, double* row) {
+  const double dx = x.x() - g.c.x(), dy = x.y() - g.c.y();
+  const double xe = ca * dx + sa * dy, ye = -sa * dx + ca * dy;
+  const double rho = std::hypot(xe, ye);
+  double R = g.b;
+  if (rho > 1e-9) {
+    const double ct = xe / rho, st = ye / rho;
+    R = g.a * g.b / std::sqrt(g.b * g.b * ct * ct + g.a * g.a * st * st);
+  }
+  const double d = rho - R;
+  const double w = 0.5 * std::erfc(d / (M_SQRT2 * g.sigma));
+  const double u = xe / g.a, v = ye / g.b;
+  row[0] = 1 - w;
+  row[1] = w;
+  if (terms >= 3) {
+    row[2] = w * u;
+    row[3] = w * v;
+  }
+  if (terms >= 6) {
+    row[4] = w * u * u;
+    row[5] = w * u * v;
+    row[6] = w * v * v;
+  }
+}
+
+struct PatchFit {
+  Eigen::VectorXd residual;  // weighted (sqrt(w) r)
+  Eigen::Matrix<double, kBasis, 1> coef = Eigen::Matrix<double, kBasis, 1>::Zero();
+  double rss = 0;  // weighted
+  bool ok = false;
+};
+
+/// Variable projection: the linear coefficients (face level, interior polynomial) solved
+/// by weighted least squares for geometry g; residuals sqrt(weight) (I - model).
+PatchFit solveLinear(const RimGeometry& g, const std::vector<Eigen::Vector2d>& xs,
+                     const std::vector<double>& I, const std::vector<double>& weight, int terms) {
+  PatchFit f;
+  const int n = static_cast<int>(xs.size());
+  const int k = 1 + terms;
+  const double ca = std::cos(g.angle), sa = std::sin(g.angle);
+  Eigen::MatrixXd B(n, k);
+  double row[kBasis];
+  for (int i = 0; i < n; ++i) {
+    basisRow(g, ca, sa, xs[i], terms, row);
+    const double sw = std::sqrt(weight[i]);
+    for (int j = 0; j < k; ++j) B(i, j) = sw * row[j];
+  }
+  Eigen::VectorXd y(n);
+  for (int i = 0; i < n; ++i) y(i) = std::sqrt(weight[i]) * I[i];
+  Eigen::MatrixXd A = B.transpose() * B;
+  A.diagonal().array() += 1e-9 * (A.diagonal().maxCoeff() + 1e-12);
+  const Eigen::VectorXd c = A.ldlt().solve(B.transpose() * y);
+  if (!c.allFinite()) return f;
+  f.coef.setZero();
+  f.coef.head(k) = c;
+  f.residual = y - B * c;
+  f.rss = f.residual.squaredNorm();
+  f.ok = true;
+  return f;
+}
+
+/// Interior minus face level at the rim points, RMS over 32 points (the rim contrast).
+double rimContrast(const RimGeometry& g, const PatchFit& f, int terms) {
+  double s = 0;
+  for (int k = 0; k < 32; ++k) {
+    const double t = 2 * M_PI * k / 32;
+    const double u = std::cos(t), v = std::sin(t);
+    double interior = f.coef(1);
+    if (terms >= 3) interior += f.coef(2) * u + f.coef(3) * v;
+    if (terms >= 6) interior += f.coef(4) * u * u + f.coef(5) * u * v + f.coef(6) * v * v;
+    s += std::pow(interior - f.coef(0), 2);
+  }
+  (void)g;
+  return std::sqrt(s / 32);
+}
+
+/// The pixels of `grey` (ROI) whose radial distance to the ellipse g is at most `ring` px
+/// outside it (and all inside).
+void patchPixels(const cv::Mat& grey, const RimGeometry& g, double ring,
+                 std::vector<Eigen::Vector2d>& xs, std::vector<double>& I) {
+  xs.clear();
+  I.clear();
+  const double reach = g.a + ring + 1;
+  const int u0 = std::max(0, static_cast<int>(std::floor(g.c.x() - reach)));
+  const int u1 = std::min(grey.cols - 1, static_cast<int>(std::ceil(g.c.x() + reach)));
+  const int v0 = std::max(0, static_cast<int>(std::floor(g.c.y() - reach)));
+  const int v1 = std::min(grey.rows - 1, static_cast<int>(std::ceil(g.c.y() + reach)));
+  const double ca = std::cos(g.angle), sa = std::sin(g.angle);
+  for (int v = v0; v <= v1; ++v) {
+    for (int u = u0; u <= u1; ++u) {
+      const double dx = u - g.c.x(), dy = v - g.c.y();
+      const double xe = ca * dx + sa * dy, ye = -sa * dx + ca * dy;
+      const double rho = std::hypot(xe, ye);
+      double R = g.b;
+      if (rho > 1e-9) {
+        const double ct = xe / rho, st = ye / rho;
+        R = g.a * g.b / std::sqrt(g.b * g.b * ct * ct + g.a * g.a * st * st);
+      }
+      if (rho - R > ring) continue;
+      xs.emplace_back(u, v);
+      I.push_back(grey.at<float>(v, u));
+    }
+  }
+}
+
+double ringWidth(double a) { return std::max(3.0, 0.7 * a); }
+
+/// Coarse search (fixed predicted shape, rim blur 0.7 px, affine interior).
+std::vector<HoleCandidate> coarseCandidates(const cv::Mat& grey, const Ellipse& predicted_roi,
+                                            const HoleDetectionOptions& options) {
+  struct Scored {
+    Eigen::Vector2d c;
+    double s, score;
+  };
+  std::vector<Scored> all;
+  const double radius = options.search_radius_px;
+  const double step = radius <= 12 ? 0.5 : 1.0;
+  std::vector<Eigen::Vector2d> xs;
+  std::vector<double> I, weight;
+  for (int is = -2; is <= 2; ++is) {
+    const double s = 1 + options.size_tolerance * is / 2.0;
+    for (double dy = -radius; dy <= radius + 1e-9; dy += step) {
+      for (double dx = -radius; dx <= radius + 1e-9; dx += step) {
+        if (dx * dx + dy * dy > radius * radius) continue;
+        RimGeometry g{predicted_roi.centre_px + Eigen::Vector2d(dx, dy),
+                      s * predicted_roi.semi_major_px, s * predicted_roi.semi_minor_px,
+                      predicted_roi.angle_rad, 0.7};
+        patchPixels(grey, g, ringWidth(g.a), xs, I);
+        if (xs.size() < 12) continue;
+        weight.assign(xs.size(), 1.0);
+        const PatchFit f = solveLinear(g, xs, I, weight, 3);
+        if (!f.ok) continue;
+        double mean = 0;
+        for (double v : I) mean += v;
+        mean /= I.size();
+        double tss = 0;
+        for (double v : I) tss += (v - mean) * (v - mean);
+        if (tss <= 1e-9) continue;
+        const double explained = std::max(0.0, tss - f.rss);
+        const double score = explained / I.size() * (explained / tss);
+        all.push_back({g.c, s, score});
+      }
+    }
+  }
+  std::sort(all.begin(), all.end(),
+            [](const Scored& x, const Scored& y) { return x.score > y.score; });
+  std::vector<HoleCandidate> out;
+  const double suppress = std::max(1.5, predicted_roi.semi_major_px);
+  for (const Scored& c : all) {
+    if (static_cast<int>(out.size()) >= options.max_candidates) break;
+    bool near = false;
+    for (const HoleCandidate& o : out) near = near || (o.centre_px - c.c).norm() < suppress;
+    if (near) continue;
+    out.push_back({c.c, c.s, c.score});
+  }
+  return out;
+}
+
+struct RimFitOutcome {
+  RimGeometry g;
+  PatchFit fit;
+  Eigen::Matrix2d centre_cov = Eigen::Matrix2d::Constant(std::numeric_limits<double>::quiet_NaN());
+  double rms = std::numeric_limits<double>::quiet_NaN();
+  double contrast = 0;
+  int pixels = 0, inliers = 0;
+  bool ok = false;
+};
+
+/// Fine fit: Levenberg-Marquardt on the geometry (centre, scale, rim blur and, when
+/// free_shape, axis ratio and angle) of the variable-projection residual, with Huber
+/// weights (k = 2 robust sigma) refreshed in 3 rounds.
+RimFitOutcome fineFit(const cv::Mat& grey, const Ellipse& start, int np) {
+  RimFitOutcome out;
+  const double ratio0 = start.semi_minor_px / start.semi_major_px;
+  // p = [cx, cy, sigma, a, ratio, angle]; the first np are fitted.
+  Eigen::Matrix<double, 6, 1> p;
+  p << start.centre_px.x(), start.centre_px.y(), 0.7, start.semi_major_px, ratio0, start.angle_rad;
+  const auto geometry = [&](const Eigen::Matrix<double, 6, 1>& q) {
+    return RimGeometry{q.head<2>(), q(3), q(3) * q(4), q(5), q(2)};
+  };
+  std::vector<Eigen::Vector2d> xs;
+  std::vector<double> I;
+  patchPixels(grey, geometry(p), ringWidth(p(3)), xs, I);
+  const int n = static_cast<int>(xs.size());
+  if (n < 12 + np) return out;
+  std::vector<double> weight(n, 1.0);
+  const auto valid = [&](const Eigen::Matrix<double, 6, 1>& q) {
+    return q.allFinite() && q(3) > 0.8 && q(2) >= 0.2 && q(2) <= 2.5 && q(4) > 0.1 && q(4) <= 1.0;
+  };
+  PatchFit f = solveLinear(geometry(p), xs, I, weight, kInteriorTerms);
+  if (!f.ok) return out;
+  Eigen::MatrixXd J(n, np);
+  const auto jacobian = [&](const Eigen::Matrix<double, 6, 1>& q, const PatchFit& at) {
+    for (int k = 0; k < np; ++k) {
+      const double h = k >= 4 ? 1e-4 : 1e-3;
+      Eigen::Matrix<double, 6, 1> qp = q, qm = q;
+      qp(k) += h;
+      qm(k) -= h;
+      const PatchFit fp = solveLinear(geometry(qp), xs, I, weight, kInteriorTerms);
+      const PatchFit fm = solveLinear(geometry(qm), xs, I, weight, kInteriorTerms);
+      if (!fp.ok || !fm.ok) return false;
+      J.col(k) = (fp.residual - fm.residual) / (2 * h);
+    }
+    (void)at;
+    return true;
+  };
+  for (int round = 0; round < 3; ++round) {
+    double lambda = 1e-3;
+    f = solveLinear(geometry(p), xs, I, weight, kInteriorTerms);
+    if (!f.ok) return out;
+    for (int it = 0; it < 30; ++it) {
+      if (!jacobian(p, f)) return out;
+      const Eigen::MatrixXd A = J.transpose() * J;
+      const Eigen::VectorXd gvec = J.transpose() * f.residual;
+      bool improved = false;
+      for (int tries = 0; tries < 8; ++tries) {
+        Eigen::MatrixXd Ad = A;
+        Ad.diagonal() += lambda * (A.diagonal().array() + 1e-9).matrix();
+        // residual r = y - B c: d r / d p = J, so the step solves (J^T J) dp = -J^T r.
+        const Eigen::VectorXd step = Ad.ldlt().solve(-gvec);
+        Eigen::Matrix<double, 6, 1> q = p;
+        q.head(np) += step;
+        if (!valid(q)) {
+          lambda *= 10;
+          continue;
+        }
+        const PatchFit fq = solveLinear(geometry(q), xs, I, weight, kInteriorTerms);
+        if (fq.ok && fq.rss <= f.rss) {
+          const bool small = step.head(2).norm() < 1e-6;
+          p = q;
+          f = fq;
+          lambda = std::max(1e-9, lambda / 10);
+          improved = true;
+          if (small) it = 1000;
+          break;
+        }
+        lambda *= 10;
+      }
+      if (!improved) break;
+    }
+    if (round == 2) break;
+    // Huber weights from the unweighted residuals.
+    std::vector<double> r(n), absr(n);
+    for (int i = 0; i < n; ++i) {
+      r[i] = f.residual(i) / std::sqrt(weight[i]);
+      absr[i] = std::abs(r[i]);
+    }
+    std::nth_element(absr.begin(), absr.begin() + n / 2, absr.end());
+    const double sigma = std::max(0.5, 1.4826 * absr[n / 2]);
+    for (int i = 0; i < n; ++i) {
+      const double k = 2.0 * sigma;
+      weight[i] = std::abs(r[i]) <= k ? 1.0 : k / std::abs(r[i]);
+    }
+  }
+  if (!jacobian(p, f)) return out;
+  out.g = geometry(p);
+  out.fit = f;
+  out.pixels = n;
+  double wsum = 0;
+  for (int i = 0; i < n; ++i) {
+    wsum += weight[i];
+    out.inliers += weight[i] >= 1.0;
+  }
+  const double dof = std::max(1.0, wsum - np - kBasis);
+  const double s2 = f.rss / dof;
+  out.rms = std::sqrt(s2);
+  const Eigen::MatrixXd cov =
+      s2 * (J.transpose() * J).completeOrthogonalDecomposition().pseudoInverse();
+  out.centre_cov = cov.topLeftCorner<2, 2>();
+  out.contrast = rimContrast(out.g, f, kInteriorTerms);
+  out.ok = out.centre_cov.allFinite();
+  return out;
+}
+
+struct Region {
+  int x0 = 0, y0 = 0, x1 = 0, y1 = 0;
+};
+
+bool regionFor(const models::Image& image, const Ellipse& predicted,
+               const HoleDetectionOptions& options, Region& r, std::string& why) {
+  const double reach = options.search_radius_px +
+                       predicted.semi_major_px * (1 + options.size_tolerance) +
+                       ringWidth(predicted.semi_major_px * (1 + options.size_tolerance)) + 3;
+  const Eigen::Vector2d c0 = predicted.centre_px;
+  r.x0 = std::max(0, static_cast<int>(std::floor(c0.x() - reach)));
+  r.y0 = std::max(0, static_cast<int>(std::floor(c0.y() - reach)));
+  r.x1 = std::min(image.width - 1, static_cast<int>(std::ceil(c0.x() + reach)));
+  r.y1 = std::min(image.height - 1, static_cast<int>(std::ceil(c0.y() + reach)));
+  if (r.x1 - r.x0 < 8 || r.y1 - r.y0 < 8) {
+    why = "the predicted hole at pixel (" + num(c0.x(), 1) + ", " + num(c0.y(), 1) +
+          ") and its search region are outside the " + std::to_string(image.width) + "x" +
+          std::to_string(image.height) + " image";
+    return false;
+  }
+  return true;
+}
+
+std::string checkInput(const models::Image& image, const Ellipse& predicted,
+                       const HoleDetectionOptions& options) {
+  std::string why;
+  if (!options.isValid(&why)) return why;
+  if (image.width <= 0 || image.height <= 0 || (image.channels != 1 && image.channels != 3) ||
+      image.data.size() != static_cast<size_t>(image.width) * image.height * image.channels) {
+    return "the image is empty or its size does not match its data (need 1 or 3 channels of 8 "
+           "bits)";
+  }
+  if (!predicted.isFinite()) return "the predicted ellipse is not finite";
+  return {};
+}
+
+HoleDetection refineInRegion(const cv::Mat& grey, const Eigen::Vector2d& origin,
+                             const Ellipse& start, const Ellipse& predicted,
+                             const HoleDetectionOptions& options) {
+  Ellipse s = start;
+  s.centre_px -= origin;
+  const int np = start.semi_minor_px >= options.free_shape_min_px  ? 6
+                 : start.semi_major_px >= options.fit_scale_min_px ? 4
+                                                                   : 3;
+  const RimFitOutcome o = fineFit(grey, s, np);
+  HoleDetection d;
+  if (!o.ok) {
+    d.status = HoleDetectionStatus::kNotFound;
+    d.reason = "the rim model fit near (" + num(start.centre_px.x(), 1) + ", " +
+               num(start.centre_px.y(), 1) + ") did not converge";
+    return d;
+  }
+  d.ellipse = fromParams((EllipseParams() << o.g.c + origin, o.g.a, o.g.b, o.g.angle).finished());
+  d.centre_covariance_px2 = o.centre_cov;
+  d.model_rms_dn = o.rms;
+  d.edge_sigma_px = o.g.sigma;
+  d.contrast_dn = o.contrast;
+  d.edge_points = o.pixels;
+  d.inliers = o.inliers;
+  for (int k = 0; k < 32; ++k) d.edge_points_px.push_back(d.ellipse.pointAt(2 * M_PI * k / 32));
+  const double size_ratio = d.ellipse.semi_major_px / predicted.semi_major_px;
+  const double shape = d.ellipse.semi_minor_px / d.ellipse.semi_major_px;
+  const double shape_pred = predicted.semi_minor_px / predicted.semi_major_px;
+  std::string reject;
+  if (o.contrast < options.min_contrast_dn) {
+    reject = "the rim contrast " + num(o.contrast, 1) + " grey levels is below " +
+             num(options.min_contrast_dn, 1);
+  } else if (std::abs(size_ratio - 1) > options.size_tolerance) {
+    reject = "its semi-major axis " + num(d.ellipse.semi_major_px) + " px is not within " +
+             num(100 * options.size_tolerance, 0) + "% of the predicted " +
+             num(predicted.semi_major_px) + " px";
+  } else if (std::abs(shape - shape_pred) > options.shape_tolerance) {
+    reject = "its axis ratio " + num(shape) + " differs from the predicted " + num(shape_pred) +
+             " by more than " + num(options.shape_tolerance);
+  } else if (o.rms > options.max_model_rms_dn) {
+    reject = "the patch model leaves " + num(o.rms, 1) + " grey levels RMS (at most " +
+             num(options.max_model_rms_dn, 1) + ")";
+  } else if ((d.ellipse.centre_px - predicted.centre_px).norm() > options.search_radius_px + 1.0) {
+    reject = "its centre is " + num((d.ellipse.centre_px - predicted.centre_px).norm(), 1) +
+             " px from the prediction, outside the search radius";
+  }
+  if (!reject.empty()) {
+    d.status = HoleDetectionStatus::kNotFound;
+    d.reason = "rejected the ellipse at (" + num(d.ellipse.centre_px.x(), 1) + ", " +
+               num(d.ellipse.centre_px.y(), 1) + "): " + reject;
+    return d;
+  }
+  d.status = HoleDetectionStatus::kOk;
+  return d;
+}
+
+}  // namespace
+
+HoleDetection refineHole(const models::Image& image, const Ellipse& start, const Ellipse& predicted,
+                         const HoleDetectionOptions& options) {
+  if (std::string why = checkInput(image, predicted, options); !why.empty())
+    return refuse(HoleDetectionStatus::kInvalidInput, why);
+  if (!start.isFinite())
+    return refuse(HoleDetectionStatus::kInvalidInput, "the start ellipse is not finite");
+  Region r;
+  std::string why;
+  if (!regionFor(image, predicted, options, r, why))
+    return refuse(HoleDetectionStatus::kInvalidInput, why);
+  const cv::Mat grey = greyRegion(image, r.x0, r.y0, r.x1, r.y1);
+  return refineInRegion(grey, Eigen::Vector2d(r.x0, r.y0), start, predicted, options);
+}
+
+HoleDetection detectHole(const models::Image& image, const Ellipse& predicted,
+                         const HoleDetectionOptions& options) {
+  if (options.method == HoleDetectionMethod::kEdges)
+    return detectHoleEdges(image, predicted, options);
+  if (std::string why = checkInput(image, predicted, options); !why.empty())
+    return refuse(HoleDetectionStatus::kInvalidInput, why);
+  Region r;
+  std::string why;
+  if (!regionFor(image, predicted, options, r, why))
+    return refuse(HoleDetectionStatus::kInvalidInput, why);
+  const cv::Mat grey = greyRegion(image, r.x0, r.y0, r.x1, r.y1);
+  const Eigen::Vector2d origin(r.x0, r.y0);
+  Ellipse pred_roi = predicted;
+  pred_roi.centre_px -= origin;
+  std::vector<HoleCandidate> candidates = coarseCandidates(grey, pred_roi, options);
+  for (HoleCandidate& c : candidates) c.centre_px += origin;
+  if (candidates.empty() || candidates.front().score <= 0) {
+    HoleDetection d =
+        refuse(HoleDetectionStatus::kNotFound,
+               "no rim contrast near the predicted hole at (" + num(predicted.centre_px.x(), 1) +
+                   ", " + num(predicted.centre_px.y(), 1) + "): the region is uniform");
+    return d;
+  }
+  // Refine the candidates in order; the first accepted one wins.
+  HoleDetection first;
+  for (size_t k = 0; k < candidates.size(); ++k) {
+    Ellipse start = predicted;
+    start.centre_px = candidates[k].centre_px;
+    start.semi_major_px *= candidates[k].scale;
+    start.semi_minor_px *= candidates[k].scale;
+    HoleDetection d = refineInRegion(grey, origin, start, predicted, options);
+    if (k == 0) first = d;
+    if (d.ok()) {
+      d.candidates = candidates;
+      return d;
+    }
+  }
+  first.candidates = candidates;
+  return first;
 }
 
 }  // namespace linework::vision

@@ -18,6 +18,7 @@
 #pragma once
 
 #include <Eigen/Geometry>
+#include <array>
 #include <cstdint>
 #include <map>
 #include <memory>
@@ -44,6 +45,9 @@ struct DatasetInfo {
   int height_px = 0;            ///< every image; set by the writer from frame 0.
   int channels = 0;
   std::int64_t frame_count = 0;  ///< Filled by the writer; checked by the reader.
+  /// Pinhole intrinsics fx, fy, cx, cy (px) of the left camera, for datasets without a
+  /// calibration file (e.g. imported mono sequences); dataset.yaml key `camera`.
+  std::optional<std::array<double, 4>> left_intrinsics_px;
 };
 
 /// One line of frames.csv.

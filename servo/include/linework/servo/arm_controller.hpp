@@ -70,6 +70,7 @@
 #include <linework/models/kinematics.hpp>
 #include <linework/models/robot.hpp>
 #include <linework/servo/cartesian_trajectory.hpp>
+#include <linework/servo/ik_function.hpp>
 #include <linework/servo/trajectory.hpp>
 
 namespace linework::servo {
@@ -246,16 +247,7 @@ struct ArmControllerOptions {
   bool isValid(std::string* why = nullptr) const;
 };
 
-/// Inverse kinematics for the controller: q near q_seed with fk(q, frame) = T_base_frame.
-/// Returns false (and why) when there is none within the limits. The default one
-/// (makeDefaultIk) uses servo's IK solvers (ik.hpp).
-using IkFunction =
-    std::function<bool(const Eigen::Isometry3d& T_base_frame, const Eigen::VectorXd& q_seed,
-                       Eigen::VectorXd& q, std::string* why)>;
-
-/// The default IK for `frame` of `robot`: the analytic spherical-wrist solver's solution
-/// nearest to the seed when the arm has one, else the numerical solver seeded there.
-IkFunction makeDefaultIk(const models::RobotModel& robot, const std::string& frame);
+/// IkFunction, makeDefaultIk and armJoints: ik_function.hpp.
 
 /// The arm's controller: the joint group of the Robot DB's arm joints, plus Cartesian
 /// paths through the IK and the tool pose report.
@@ -304,8 +296,6 @@ class ArmController : public JointGroupController {
   Eigen::Isometry3d T_base_goal_ = Eigen::Isometry3d::Identity();
 };
 
-/// The arm's movable joints of `robot` (JointSpec copies, chain order).
-std::vector<models::JointSpec> armJoints(const models::RobotModel& robot);
 /// The platform's movable joints of `robot` (chain order).
 std::vector<models::JointSpec> platformJoints(const models::RobotModel& robot);
 

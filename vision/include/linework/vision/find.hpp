@@ -13,8 +13,16 @@
 //     diameter / 2) comes from the Environment DB, or, when a tracked pose of the owning
 //     object is given, from that pose times the DB's T_obj_feature. It is put in each
 //     camera and projected with lens distortion (projectCircle): the predicted ellipse.
-//  2. Detection in each image (detectHole, hole_detection.hpp): the rim ellipse and the
-//     covariance of its centre. Either image failing gives kNotFound with both reasons.
+//  2. Detection in each image (detectHole, hole_detection.hpp; default the rim model): the
+//     search radius is widened to 3 f prior_sigma_m / z (the prior's own uncertainty: at
+//     the robot's default state, 1.55 m away, the default perturbations put the hole 10-30
+//     px from its prediction), each image gives up to max_candidates coarse rim candidates,
+//     and the left x right pairs are triangulated and ranked (pairCandidates in find.cpp:
+//     epipolar residual, distance from the prior laterally and along the line of sight,
+//     the two coarse scores); the best pair whose fine fits both pass is used. This stereo
+//     test is what rejects the look-alikes near the hole (the crossarm's end, the held
+//     bolt's tip, the pin insulator). Either image failing gives kNotFound with both
+//     reasons.
 //  3. Conic bias correction. The centre of the image of a circle is not the image of its
 //     centre: for a circle of radius r at depth z seen at tilt theta the offset is of
 //     order f r^2 sin(theta) cos(theta) / z^2 (0.02-0.05 px for 9 mm at 1 m, f = 554;
@@ -44,6 +52,31 @@
 //     than several degrees; the rotation covariance is that of the tracked object pose
 //     when given, else NaN = unknown); residual = RMS of the reprojection residuals.
 //
+// Accuracy: what limits it (default rig: 640x480, f = 554 px, b = 0.3 m; hole 18 mm).
+//   Noise bound (Cramer-Rao, per centre coordinate). A rim of contrast C (grey levels)
+//   blurred to an edge of sigma_e px has a peak gradient C / (sqrt(2 pi) sigma_e); with
+//   image noise sigma_n each pixel across the edge locates it to sigma_n sqrt(2 pi)
+//   sigma_e / C, and about 2 pi a * 2 such pixels (a = semi-axis, ~2 pixels across the edge)
+//   share the 2 centre coordinates (each sees half of the rim): sigma_c ~
+//   sigma_n sqrt(2 pi) sigma_e / (C sqrt(2 pi a)). At 1 m (a = 5 px), C = 50, sigma_e = 0.7,
+//   sigma_n = 2: sigma_c ~ 0.013 px. Then, for a point near the optical axis at range z,
+//   lateral sigma = z sigma_c / f = 0.02 mm and depth sigma = z^2 sqrt(2) sigma_c / (f b) =
+//   0.11 mm: the 1 mm goal (99% of trials within 1 mm; depth dominates, so 2.58 sigma_z <=
+//   1 mm: sigma_z <= 0.39 mm, a disparity sigma of 0.065 px, 0.046 px per centre
+//   coordinate) is WITHIN the noise bound by ~3.5x.
+//   Measured (vision_find_bench, 1 m views, 2 DN): depth 0.9 mm RMS, lateral 0.2 mm RMS:
+//   ~8x the noise bound. The excess is modelling error of the rim (the lit/shadowed bore
+//   wall right at the rim differs between the two views, so its effect does not cancel in
+//   the disparity), not noise: reaching 1 mm in 99% needs the per-centre error to drop
+//   from ~0.1 px to ~0.046 px, e.g. a rim model that includes the bore (a rendered or
+//   analytic image of the cylinder wall), or the crossarm face plane as a depth
+//   measurement (step 5 with a tracked pose: its sigma must be below ~0.4 mm to help).
+//   At the robot's default state (1.55 m) the noise bound is ~0.03 px, the measured
+//   detection error 0.05-0.6 px, and the believed-versus-true calibration of the default
+//   perturbations (cx, cy 1.5 px, fx 2 px) dominates: exact pixels triangulate 5-90 mm
+//   off in depth (a 1 px disparity error is z^2 / (f b) = 14 mm there). The covariance
+//   of the result does not include calibration error.
+//
 // Manual mode (findHoleManual): the operator's pixels (raw, distorted) are triangulated
 // the same way, with covariance options.manual_sigma_px^2 I per pixel, no bias correction
 // (a click aims at the centre it sees, i.e. at the ellipse centre; the bias is below click
@@ -71,13 +104,14 @@ namespace linework::vision {
 
 struct FindOptions {
   HoleDetectionOptions detection;
-  /// Added in quadrature to each detected centre's covariance, px: measurement noise
-  /// that the ellipse fit does not see. Default 0.45 px: about the RMS error per
-  /// coordinate of detected rim centres against the truth on the rendered default scene at
-  /// 1 m (tests/vision/hole_detection_test.cpp: ~0.5-0.7 px RMS in 2-D), dominated by the
-  /// shading of the bore next to the rim, not by image noise (the fit alone says ~0.05 px);
-  /// 0 = fit only.
-  double extra_sigma_px = 0.45;
+  /// Added in quadrature to each detected centre's covariance, px: measurement error that
+  /// the fit does not see. Default 0.15 px: with the rim model (hole_detection.hpp) the
+  /// rendered default scene at 0.9-1.1 m gives depth errors of 0.9 mm RMS, i.e. a disparity
+  /// error of ~0.15 px RMS = ~0.1 px per centre coordinate, random in sign (mean signed
+  /// depth error 0.01 mm over 79 views; with 0.15 px the mean NEES is 2.9 for 3 expected), from the
+  /// bore's shading next to the rim that the quadratic interior model does not follow; the fit
+  /// itself says 0.01-0.03 px (noise only). 0 = fit only.
+  double extra_sigma_px = 0.15;
   /// Manual mode: 1-sigma error of a clicked pixel, px.
   double manual_sigma_px = 1.0;
   /// Step 3 of the file comment.
@@ -87,6 +121,24 @@ struct FindOptions {
   double plane_prior_sigma_m = 0.0;
   /// Gauss-Newton iterations of step 4.
   int max_iterations = 10;
+  /// 1-sigma error per axis of the prior hole position, m (step 2): the search radius in
+  /// each image is max(detection.search_radius_px, 3 f sigma / z), at most
+  /// max_search_radius_px, and stereo pairs of candidates farther than 4 sigma from the
+  /// prior are refused. Default 0.025 m: the default perturbations (CrossArm 20 mm and
+  /// 1 deg at the 0.84 m lever arm of the hole, camera mount 2 mm / 0.3 deg) give about
+  /// 20-25 mm per axis. 0 = use detection.search_radius_px only.
+  double prior_sigma_m = 0.025;
+  double max_search_radius_px = 60.0;
+  /// Largest RMS reprojection residual (px) of a stereo pair of candidates: the epipolar
+  /// consistency test of step 2. Calibration errors pass through it: the default
+  /// perturbations (cx, cy 1.5 px per camera) put the true pair up to ~3 px RMS off.
+  double max_pair_residual_px = 6.0;
+  /// 1-sigma disparity error of the calibration, px, for the depth gate of step 2: the
+  /// prior's depth sigma is sqrt(prior_sigma_m^2 + (z^2 / (f b) * this)^2). Default 2 px
+  /// (cx errors of 1.5 px per camera).
+  double calibration_disparity_sigma_px = 2.0;
+  /// Candidate pairs refined at most before giving up.
+  int max_pairs_tried = 6;
   bool isValid(std::string* why = nullptr) const;
 };
 

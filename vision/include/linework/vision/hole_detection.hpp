@@ -7,9 +7,41 @@
 // NOT uniform and can be brighter or darker than the face, so the rim is an edge of
 // either polarity, and of no contrast where the interior happens to match the face.
 // At the working range the rim is small (an 18 mm hole at 1 m with f = 554 px is a
-// 10 px ellipse), so the detector works at sub-pixel level on a few tens of edge points.
+// 10 px ellipse; at the robot's default state, 1.55 m, 6.4 x 4.6 px), so the detector
+// works at sub-pixel level on a few tens to a few hundred pixels.
 //
-// Method (detectHole):
+// Rim model (HoleDetectionMethod::kRimModel, the default). Instead of edge points, the
+// whole patch around the rim is fitted with an intensity model, so that every pixel
+// counts and a rim with contrast on one side only still pins the ellipse:
+//   I(x) = F (1 - w(x)) + P(u, v) w(x),  w(x) = Phi(-d(x) / sigma_e)
+// with d(x) the radial distance of pixel x to the ellipse (negative inside), sigma_e the
+// rim's blur (optics, anti-aliasing, resampling), F the face level, and P a quadratic
+// polynomial in the ellipse's normalised coordinates (u, v) (the bore's shading: a lit
+// and a shadowed side). The patch is every pixel inside the start ellipse or at most
+// max(3, 0.7 a) px outside it (enough face to fix F).
+//  a. Coarse search: the predicted shape at centres within search_radius_px (grid step
+//     0.5 px, 1 px beyond a 12 px radius) and 5 scales in +-size_tolerance; per candidate F
+//     and an affine P are solved by linear least squares (sigma_e = 0.7 px) and the score is
+//     (explained energy per pixel) x (explained fraction of the patch variance), which
+//     favours a hole alone in a uniform face over a strong but ill-fitting structure (an
+//     edge of the crossarm). Up to max_candidates maxima at least a semi-axis apart are
+//     kept (HoleDetection::candidates); Find pairs them across the two images.
+//  b. Fine fit (refineHole): Levenberg-Marquardt on the geometry (centre, sigma_e, and the
+//     semi-major axis when a >= fit_scale_min_px, the axis ratio and angle when b >=
+//     free_shape_min_px, else those stay the start's) with F and P eliminated by variable
+//     projection (solved by weighted least squares at every evaluation); Huber weights
+//     (k = 2 robust sigmas) in 3 rounds keep other structures in the patch from pulling.
+//  c. Covariance of the centre: s^2 (J^T W J)^-1 (centre block), J the numeric Jacobian of
+//     the projected residual (Golub-Pereyra), s^2 the weighted residual variance; it
+//     sees image noise only (0.01-0.03 px at 1 m), not the model's mismatch to the bore.
+//  d. Acceptance: rim contrast (RMS of P - F along the rim) >= min_contrast_dn; size and
+//     shape as in step 6 below; RMS residual <= max_model_rms_dn; centre inside the search
+//     region. A blank region: kNotFound "no rim contrast near the predicted hole ...".
+// Known limit: an interior with a SHARP boundary between the lit and shadowed bore (a step,
+// which the quadratic P cannot follow) can pull a 3 px ellipse by several pixels; on the
+// rendered scene the boundary is soft and the fit is within 0.6 px (vision_find_bench).
+//
+// Edge method (HoleDetectionMethod::kEdges, steps 1-6):
 //  1. Grey image (mean of the channels), Gaussian blur sigma = options.blur_sigma_px
 //     (symmetric, so it moves no edge of a straight or gently curved step).
 //  2. Coarse search: a rim template with the PREDICTED shape (axes ratio and angle) is
@@ -98,8 +130,15 @@ CircleProjection projectCircle(const models::PinholeCamera& camera,
                                const Eigen::Vector3d& centre_cam, const Eigen::Vector3d& normal_cam,
                                double radius_m, int samples = 72);
 
+/// How detectHole locates the rim; see the file comment.
+enum class HoleDetectionMethod {
+  kRimModel,  ///< Intensity model of the whole patch (default; "Rim model" above).
+  kEdges,     ///< Edge points + Sampson ellipse fit (steps 1-6 above).
+};
+
 struct HoleDetectionOptions {
-  double blur_sigma_px = 0.8;         ///< Gaussian pre-blur, px (0: none).
+  HoleDetectionMethod method = HoleDetectionMethod::kRimModel;
+  double blur_sigma_px = 0.8;         ///< Gaussian pre-blur, px (0: none). kEdges only.
   double search_radius_px = 15.0;     ///< How far from the predicted centre the hole may be.
   double size_tolerance = 0.2;        ///< Relative size error of the prediction accepted.
   double shape_tolerance = 0.3;       ///< Accepted |b/a - (b/a)_predicted|.
@@ -109,7 +148,13 @@ struct HoleDetectionOptions {
   int min_edge_points = 10;           ///< Fewest inlier edge points accepted.
   double min_inlier_fraction = 0.5;   ///< Of the edge points found.
   double min_outlier_px = 0.35;       ///< Outlier threshold floor, px.
-  double max_fit_rms_px = 0.5;        ///< Largest RMS distance of the inliers, px.
+  double max_fit_rms_px = 0.5;        ///< Largest RMS distance of the inliers, px (kEdges).
+  // kRimModel:
+  double min_contrast_dn = 8.0;    ///< Least RMS interior-face difference along the rim.
+  double max_model_rms_dn = 6.0;   ///< Largest RMS residual of the patch model, grey levels.
+  double free_shape_min_px = 5.0;  ///< Axis ratio and angle fitted when b >= this, else fixed.
+  double fit_scale_min_px = 2.0;   ///< Size fitted when a >= this, else the start's (prior).
+  int max_candidates = 6;          ///< Coarse candidates kept (non-maximum suppressed).
 
   /// True when usable; on false `why` says which field is wrong.
   bool isValid(std::string* why = nullptr) const;
@@ -117,6 +162,13 @@ struct HoleDetectionOptions {
 
 enum class HoleDetectionStatus { kOk, kNotFound, kInvalidInput };
 std::string_view toString(HoleDetectionStatus status);
+
+/// A coarse candidate of the rim-model search: the predicted shape at this centre and scale.
+struct HoleCandidate {
+  Eigen::Vector2d centre_px = Eigen::Vector2d::Zero();
+  double scale = 1.0;  ///< Of the predicted ellipse.
+  double score = 0.0;  ///< Explained energy x explained fraction of the patch, grey levels^2.
+};
 
 struct HoleDetection {
   HoleDetectionStatus status = HoleDetectionStatus::kInvalidInput;
@@ -130,12 +182,22 @@ struct HoleDetection {
   int edge_points = 0;       ///< Edge points found (step 3).
   int inliers = 0;           ///< Edge points kept by the fit (step 4).
   std::vector<Eigen::Vector2d> edge_points_px;  ///< The inliers, for overlays.
+  /// kRimModel: the coarse candidates, best first (the first one was refined).
+  std::vector<HoleCandidate> candidates;
+  double model_rms_dn = std::numeric_limits<double>::quiet_NaN();   ///< kRimModel residual.
+  double edge_sigma_px = std::numeric_limits<double>::quiet_NaN();  ///< kRimModel rim blur.
   bool ok() const { return status == HoleDetectionStatus::kOk; }
 };
 
 /// Detects the rim of a hole predicted at `predicted` in `image` (1 or 3 channels, 8 bit).
 /// See the file comment. Never throws.
 HoleDetection detectHole(const models::Image& image, const Ellipse& predicted,
+                         const HoleDetectionOptions& options = {});
+
+/// kRimModel fine fit only, started at `start` (e.g. a candidate chosen by the caller with
+/// the other image), accepted against `predicted` (size, shape) with the search radius of
+/// `options` about predicted.centre_px. Never throws.
+HoleDetection refineHole(const models::Image& image, const Ellipse& start, const Ellipse& predicted,
                          const HoleDetectionOptions& options = {});
 
 }  // namespace linework::vision

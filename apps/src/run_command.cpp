@@ -1,0 +1,87 @@
+// `linework run`: the main job, a task sheet run in simulation by the eight agents of one
+// process (system/include/linework/system/run.hpp).
+//
+//   linework run tasks/sheets/TaskOrder_InsertBolt.txt [--robot R] [--scene S]
+//                [--trials N] [--seed S] [--perturb FILE] [--plugin LIB...] [--no-pictures]
+//                [--realtime] --out DIR
+//
+// Exit status: 0 the task succeeded (every trial), 1 it failed (the report names the
+// line), 2 bad input (a sheet with errors: nothing runs, every file:line:column printed).
+#include <CLI/CLI.hpp>
+#include <iostream>
+
+#include <linework/system/run.hpp>
+
+#include "command_set.hpp"
+#include "data_paths.hpp"
+
+namespace linework::apps {
+
+namespace {
+
+struct RunArgs {
+  std::string sheet, robot_file, scene_file, out_dir, perturb;
+  std::vector<std::string> plugins;
+  int trials = 0;
+  std::uint64_t seed = 1;
+  bool no_pictures = false;
+  bool realtime = false;
+};
+
+int runRun(const RunArgs& a) {
+  system::RunOptions o;
+  o.config.robot_file = a.robot_file;
+  o.config.scene_file = a.scene_file;
+  o.config.plugins = a.plugins;
+  o.config.perturbation_file = a.perturb == "none" ? std::string() : a.perturb;
+  o.config.seed = a.seed;
+  o.config.out_dir = a.out_dir;
+  o.config.pictures = !a.no_pictures;
+  o.config.realtime = a.realtime;
+  o.sheet = a.sheet;
+  o.trials = a.trials;
+  const tasks::CommandTable table = system::checkSheet(o.config, o.sheet);
+  if (!table.ok()) {
+    std::cerr << table.diagnosticsText();
+    std::cerr << a.sheet << ": " << table.errorCount() << " error"
+              << (table.errorCount() == 1 ? "" : "s") << "; nothing was run\n";
+    return 2;
+  }
+  std::cout << "Running " << a.sheet << " (" << table.commands.size()
+            << " commands) in simulation, perturbation "
+            << (o.config.perturbation_file.empty() ? "none" : o.config.perturbation_file)
+            << ", seed " << a.seed << (a.trials ? ", " + std::to_string(a.trials) + " trials" : "")
+            << "\n";
+  const system::RunOutcome r = system::runTask(o, &std::cout);
+  if (a.trials) {
+    std::cout << "success rate " << r.success_rate * 100.0 << "% of " << r.trials.size()
+              << " trials\n";
+  }
+  std::cout << "report: " << r.report_file << "\n";
+  if (!r.strip_file.empty()) std::cout << "pictures: " << r.strip_file << "\n";
+  for (const auto& p : r.plots) std::cout << "plot: " << p << "\n";
+  return r.success ? 0 : 1;
+}
+
+}  // namespace
+
+void addRunCommand(CLI::App& app, CommandSet& commands) {
+  auto args = std::make_shared<RunArgs>();
+  args->perturb = dataFile("sim/perturbations/default.yaml");
+  CLI::App* run = app.add_subcommand(
+      "run", "Run a task sheet in simulation with the eight agents (report, pictures, plots)");
+  run->add_option("sheet", args->sheet, "Task sheet TaskOrder_<Task>.txt")->required();
+  addRobotAndScene(run, args->robot_file, args->scene_file);
+  run->add_option("--out", args->out_dir, "Output folder (report.json, pictures)")->required();
+  run->add_option("--trials", args->trials, "Run N times with seeds seed..seed+N-1 (statistics)")
+      ->check(CLI::Range(0, 100000));
+  run->add_option("--seed", args->seed, "Seed of the perturbation draw")->capture_default_str();
+  run->add_option("--perturb", args->perturb, "Perturbation spec ('none': the nominal truth)")
+      ->capture_default_str();
+  run->add_option("--plugin", args->plugins, "Shared library adding commands");
+  run->add_flag("--no-pictures", args->no_pictures, "Skip the CG display's pictures");
+  run->add_flag("--realtime", args->realtime, "Pace the simulation to the wall clock");
+  commands.add(run, [args]() { return runRun(*args); });
+}
+
+}  // namespace linework::apps

@@ -1,0 +1,74 @@
+// The main job (`linework run`): a task sheet run in simulation by the eight agents of
+// one process, with its report, pictures and plots.
+//
+// ## One run
+//
+// The sheet must be named TaskOrder_<Task>.txt (the Task knowledge DB's naming); its folder
+// is the Task knowledge DB of the run. checkSheet() types it against the DBs first (with
+// the IK reachability check); a sheet with an error runs nothing. Then an AgentHost of
+// every agent but the Man-machine interface starts on inproc://, with the World built
+// from the perturbation drawn with the seed, and the Man-machine interface (this thread)
+// sends `Man-machineInterface/TaskInstruction/<Task>` to the TaskPlanner.
+//
+// ## Outputs in DIR
+//
+//   report.json        per command: line, agent, status, duration_s, message, its key
+//                      results (numbers as numbers); `success`; with trials: success_rate
+//                      and, per key figure, {n, mean, median, p95, max}
+//   perturbation.yaml  the drawn truth (trials: perturbations/trial_<i>.yaml)
+//   find_left.png, fig9a_find.png, view_<NN>_<Command>.png, fig9_strip.png   (pictures)
+//   movevf.dat, movefc.dat, plot_movevf.png, plot_movefc.png                 (servo)
+// Pictures and servo data are made for the first trial only.
+//
+// Key figures (results of the agents, physical units in the names):
+//   Find    error_mm (found centre against the true hole centre), sigma_mm
+//   MoveP   true_tip_error_mm, true_tip_error_deg (true tip against the commanded pose on
+//           the TRUE hole frame), true_tcp_error_mm
+//   MoveVF  true_axis_distance_mm, true_axis_angle_deg (true tip against the true hole
+//           axis), final_error_px
+//   MoveFC  true_depth_mm (true tip past the true entry), peak_force_N
+#pragma once
+
+#include <cstdint>
+#include <ostream>
+#include <string>
+#include <vector>
+
+#include <linework/system/system.hpp>
+
+namespace linework::system {
+
+struct RunOptions {
+  SystemConfig config;  ///< config.out_dir is DIR (required).
+  std::string sheet;    ///< .../TaskOrder_<Task>.txt
+  int trials = 0;       ///< 0: one run (no distributions); N: N runs, seeds seed..seed+N-1.
+  double task_timeout_s = 1800.0;
+};
+
+struct TrialOutcome {
+  std::uint64_t seed = 0;
+  tasks::TaskReport report;
+  std::string perturbation_file;
+};
+
+struct RunOutcome {
+  std::vector<TrialOutcome> trials;
+  double success_rate = 0.0;
+  bool success = false;  ///< Every trial succeeded.
+  std::string report_file;
+  std::string strip_file;  ///< "" when no pictures.
+  std::vector<std::string> plots;
+};
+
+/// The sheet typed and checked as the TaskPlanner will (diagnostics not thrown). A sheet
+/// not named TaskOrder_<Task>.txt gets an error at the file.
+tasks::CommandTable checkSheet(const SystemConfig& config, const std::string& sheet);
+
+/// Runs the task (file comment). Throws models::ParseError for a bad sheet or perturbation
+/// spec (nothing runs), std::invalid_argument for bad options.
+RunOutcome runTask(const RunOptions& options, std::ostream* progress = nullptr);
+
+/// report.json's text for an outcome.
+std::string reportJson(const RunOptions& options, const RunOutcome& outcome);
+
+}  // namespace linework::system

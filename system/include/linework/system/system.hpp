@@ -1,0 +1,170 @@
+// The controller assembled (He & Tatsuno, sections II-IV; DESIGN.md section 7): the
+// paper's eight agents, each an agents::Agent with its handler table on a thread of its
+// own, talking through the ZeroMQ bus (agents/bus.hpp), with the simulated hardware
+// behind the hardware agents.
+//
+// ## The agents and what they handle (messages are the paper's Sender/Command/Contents)
+//
+//   Man-machineInterface  the operator's side: sends TaskInstruction/<Task> to the
+//                         TaskPlanner and shows the result (`linework run`, `send`, `mmi`:
+//                         the CLI is its main loop; no agent process hosts it).
+//   TaskPlanner           TaskInstruction/<Task>: TpMakeCommandTable on the Task knowledge
+//                         DB's TaskOrder_<Task>.txt, TpExecuteCommandTable through the bus
+//                         (agents::BusDispatcher with a HeartbeatMonitor; Wait runs here),
+//                         stops at the first failing line (named file:line); after each
+//                         command asks the CGDisplay for a picture. The result message
+//                         carries the whole task report (encodeTaskReport below).
+//   TaskTeachingEditor    ListTasks -> the tasks of the Task knowledge DB;
+//                         CheckTask/<Task> -> the sheet's diagnostics (file:line:column).
+//   MotionPlanner         MoveP (the sheet's command; TrajectoryMoveP is the paper's name,
+//                         also accepted): plans the Cartesian move with servo::MoveP against
+//                         its Robot and Environment DBs (every check before anything moves),
+//                         then sends ControlMoveP to the ArmController and waits for it.
+//                         UpdateRobotDB, UpdateEnvironmentDB: keeps its DBs current.
+//   ArmController         ControlMoveP (execute the planned move), MoveVF, MoveFC, Gripper;
+//                         UpdateRobotDB/UpdateEnvironmentDB from the others. Publishes
+//                         "robot_state" during motions; sends UpdateRobotDB (its measured
+//                         joints) to MotionPlanner, VisionSystem, CGDisplay after each.
+//   VehicleController     MoveVehicle (boom joints); then UpdateRobotDB to the others.
+//   VisionSystem          Find (Auto: render a stereo frame, vision::findHole; Manual: the
+//                         simulated operator clicks the true hole centre to the pixel),
+//                         vision::updateEnvironment, then UpdateEnvironmentDB to the
+//                         MotionPlanner and ArmController; publishes "tracked_pose".
+//   CGDisplay             Snapshot/<name>: a picture of the simulated scene from a free
+//                         viewpoint near the bolt and the hole (sim::Renderer::renderView).
+//
+// ControlMoveP carries the planned move's parameters (instruction frame, T_frame_target,
+// the paper's speeds, and the planner's T_base_goal), not its samples: the trajectory is a
+// deterministic function of them (servo::CartesianTrajectory), so the ArmController samples
+// it again at its own control period; it refuses the move if its resolution of the goal
+// differs from the planner's by more than 1e-6 m / 1e-6 rad (DBs out of step).
+//
+// ## Simulated hardware
+//
+// The hardware agents (ArmController, VehicleController, VisionSystem, CGDisplay) share
+// one SimBackend: the World built from the PERTURBED Robot and Environment DBs (the
+// truth, drawn from the perturbation spec with the seed), the stereo camera rendered with
+// the perturbed rig; every controller holds the NOMINAL models. So the four must live in
+// one process (AgentHost refuses otherwise). The World is not thread-safe: every step and
+// render is under the backend's mutex. Each rendering agent has its own Renderer (an EGL
+// context belongs to one thread).
+//
+// ## Processes
+//
+// One process (`linework run`): a Broker on inproc:// and all agents as threads. Several
+// processes (`linework agent NAME[,NAME...] --config system.yaml`): tcp on loopback by
+// default; the process that hosts the TaskPlanner binds the broker (so the planner's
+// heartbeat monitor outlives any agent it watches); optional CURVE keys. A request to an
+// agent whose heartbeats stop ends within misses * period (3 x 0.1 s by default) and the
+// task stops at that line naming the agent.
+#pragma once
+
+#include <atomic>
+#include <chrono>
+#include <cstdint>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include <linework/agents/bus.hpp>
+#include <linework/models/environment.hpp>
+#include <linework/models/robot.hpp>
+#include <linework/tasks/planner.hpp>
+#include <linework/tasks/registry.hpp>
+
+namespace linework::system {
+
+/// The paper's eight agents, in its order.
+const std::vector<std::string>& agentNames();
+/// The four that drive the simulated hardware (one process).
+const std::vector<std::string>& hardwareAgentNames();
+
+/// The system's configuration (system.yaml; see system/config/system.yaml).
+struct SystemConfig {
+  std::string robot_file = "models/robots/lw6_boom/robot.yaml";
+  std::string scene_file = "models/scenes/pole_crossarm/environment.yaml";
+  std::string task_db = "tasks/sheets";
+  std::vector<std::string> plugins;
+
+  agents::BusEndpoints endpoints;  ///< Default inproc.
+  agents::BusSecurity security;    ///< Broker keys and this process's client keys.
+  double heartbeat_period_s = 0.1;
+  int heartbeat_misses = 3;
+  /// How long the TaskPlanner waits for the heartbeats of a table's agents before it
+  /// fails the task "agent X is not running".
+  double startup_wait_s = 10.0;
+
+  std::string perturbation_file = "sim/perturbations/default.yaml";  ///< "" = none.
+  std::uint64_t seed = 1;
+  /// Pace the simulation to the wall clock (sim time never ahead of wall time).
+  bool realtime = false;
+  /// Where pictures, servo histories and the drawn perturbation go; "" = nowhere.
+  std::string out_dir;
+  bool pictures = true;
+
+  /// Reads a system.yaml. Throws models::ParseError "file:line:column: message" for an
+  /// unknown key, a wrong type, a bad transport or port. Relative paths in the file are
+  /// taken as they are (relative to the working directory, like the CLI's).
+  static SystemConfig load(const std::string& path);
+};
+
+/// The perturbation that is the truth of a run (for the report).
+struct RunTruth {
+  std::string perturbation_yaml;  ///< sim::toYaml of the draw.
+  std::string description;        ///< sim::describe.
+};
+
+struct BrokerInfo {
+  std::uint64_t routed = 0, rejected = 0;
+  std::vector<std::string> last_rejections;
+};
+
+/// Hosts a set of agents (threads) of one process, and the broker when asked.
+class AgentHost {
+ public:
+  /// Starts `names` (each from agentNames(), except Man-machineInterface, which the CLI
+  /// is). Throws std::invalid_argument for an unknown name, a hardware agent without the
+  /// other three, or a bad config; models::ParseError for bad DB or perturbation files;
+  /// std::runtime_error when the broker cannot bind.
+  AgentHost(const SystemConfig& config, const std::vector<std::string>& names, bool host_broker,
+            std::shared_ptr<agents::BusContext> context = nullptr);
+  ~AgentHost();  ///< stop().
+  AgentHost(const AgentHost&) = delete;
+  AgentHost& operator=(const AgentHost&) = delete;
+
+  /// Asks every agent to stop after its present command and joins the threads.
+  void stop();
+  std::shared_ptr<agents::BusContext> context() const;
+  const agents::BusEndpoints& endpoints() const;  ///< As bound (ports resolved).
+  /// The broker's counters (zeros when this host has no broker).
+  BrokerInfo brokerInfo() const;
+  /// Commands handled and rejected by the agent `name` of this host.
+  std::pair<std::uint64_t, std::uint64_t> agentCounts(const std::string& name) const;
+  /// The drawn truth (empty when this host has no hardware).
+  RunTruth truth() const;
+
+  struct Impl;
+
+ private:
+  std::unique_ptr<Impl> impl_;
+};
+
+/// The TaskInstruction result: the report as key=value fields (and back).
+tasks::CommandResult encodeTaskReport(const tasks::TaskReport& report);
+tasks::TaskReport decodeTaskReport(const tasks::CommandResult& result);
+
+/// The Man-machine interface's request: `Man-machineInterface/TaskInstruction/<task>` to the
+/// TaskPlanner, waiting up to `timeout` for the report. A bus failure (no TaskPlanner, lost)
+/// becomes a Failed report saying so.
+tasks::TaskReport sendTaskInstruction(agents::AgentLink& link, const std::string& task,
+                                      std::chrono::duration<double> timeout,
+                                      const agents::HeartbeatMonitor* monitor = nullptr);
+
+/// The sheet check of the TaskPlanner (IK reachability through servo::ArmIk at the Robot
+/// DB's present state): a SheetContext loaded from the DBs.
+tasks::SheetContext checkedContext(const std::string& robot_file, const std::string& scene_file);
+
+/// A registry with the built-ins and the plugins (std::invalid_argument from loadPlugin).
+tasks::CommandRegistry makeRegistry(const std::vector<std::string>& plugins);
+
+}  // namespace linework::system

@@ -1,0 +1,79 @@
+// `linework tune-vf` as a user runs it: a small grid (2 gains x 1 trial) writes its
+// summary and plots and recommends one of the gains; bad grids and trial counts are
+// refused with exit status 2 and the full text.
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+#include <support/cli.hpp>
+
+namespace {
+
+using linework::testing::runLinework;
+using ::testing::HasSubstr;
+namespace fs = std::filesystem;
+
+std::string readAll(const fs::path& p) {
+  std::ifstream in(p);
+  std::stringstream s;
+  s << in.rdbuf();
+  return s.str();
+}
+
+TEST(TuneVfCli, SmallGridWritesSummaryPlotsAndRecommendsAGain) {
+  const fs::path out = fs::temp_directory_path() / "linework_tune_vf_cli_test";
+  fs::remove_all(out);
+  const auto r =
+      runLinework("tune-vf --gains 'constant:0.8,1.6' --trials 1 --seed 3 --out " + out.string());
+  std::printf("%s", r.output.c_str());
+  ASSERT_EQ(r.status, 0) << r.output;
+  EXPECT_THAT(r.output, HasSubstr("tune-vf: 2 gains x 1 trials (seeds 3..3)"));
+  EXPECT_THAT(r.output, ::testing::ContainsRegex("recommended: constant (0.8|1.6) \\(success"));
+  // One header and one row per gain.
+  const std::string csv = readAll(out / "summary.csv");
+  EXPECT_EQ(std::count(csv.begin(), csv.end(), '\n'), 3) << csv;
+  EXPECT_THAT(csv, HasSubstr("\n0,constant,0.8,"));
+  EXPECT_THAT(csv, HasSubstr("\n1,constant,1.6,"));
+  const std::string json = readAll(out / "summary.json");
+  EXPECT_THAT(json, HasSubstr("\"recommended\": \"constant "));
+  EXPECT_THAT(json, HasSubstr("\"label\": \"constant 0.8\""));
+  // The plots exist and are PNG files (gnuplot is a dependency of the tool).
+  for (const char* png : {"error_vs_time.png", "summary.png"}) {
+    ASSERT_TRUE(fs::exists(out / png)) << png;
+    EXPECT_EQ(readAll(out / png).substr(1, 3), "PNG") << png;
+  }
+  fs::remove_all(out);
+}
+
+TEST(TuneVfCli, BadInputIsRefusedWithExitStatus2) {
+  const std::string out = (fs::temp_directory_path() / "linework_tune_vf_cli_bad").string();
+  auto r = runLinework("tune-vf --gains 'constant:0.1..2.0' --out " + out);
+  EXPECT_EQ(r.status, 2);
+  EXPECT_THAT(r.output, HasSubstr("linework: --gains 'constant:0.1..2.0': the range "
+                                  "'0.1..2.0' has no ':<count>'\n"));
+  r = runLinework("tune-vf --gains 'linear:1' --out " + out);
+  EXPECT_EQ(r.status, 2);
+  EXPECT_THAT(r.output,
+              HasSubstr("linework: --gains 'linear:1': unknown gain law 'linear'; expected "
+                        "'constant:<from>..<to>:<count>', 'constant:<v1>,<v2>,...' or "
+                        "'adaptive:l0=<R>,linf=<R>,slope=<R>' (<R>: a number or "
+                        "<from>..<to>:<count>)\n"));
+  r = runLinework("tune-vf --gains 'adaptive:l0=1..2:3,linf=0.3' --out " + out);
+  EXPECT_EQ(r.status, 2);
+  EXPECT_THAT(r.output, HasSubstr("linework: --gains 'adaptive:l0=1..2:3,linf=0.3': adaptive "
+                                  "needs l0, linf and slope (slope is missing)\n"));
+  r = runLinework("tune-vf --gains 'constant:0.5,abc' --out " + out);
+  EXPECT_EQ(r.status, 2);
+  EXPECT_THAT(r.output, HasSubstr("linework: --gains 'constant:0.5,abc': 'abc' is not a number\n"));
+  r = runLinework("tune-vf --gains 'constant:1' --trials 0 --out " + out);
+  EXPECT_EQ(r.status, 2);
+  EXPECT_THAT(r.output, HasSubstr("linework: --trials must be >= 1, got 0\n"));
+  r = runLinework("tune-vf --gains 'constant:1..2:0' --out " + out);
+  EXPECT_EQ(r.status, 2);
+  EXPECT_THAT(r.output, HasSubstr("linework: --gains 'constant:1..2:0': the count of '1..2:0' "
+                                  "must be an integer in 1..1000\n"));
+}
+
+}  // namespace

@@ -1,0 +1,205 @@
+// MoveVF in simulation (issue 7): the bolt tip servoed onto the hole axis by stereo
+// eye-to-hand visual servoing, judged against the simulation's ground truth; lost
+// features, timeout and invalid requests with their texts. Run from the source tree.
+// LINEWORK_TRIALS sets the number of seeded perturbed trials (3 by default; the 100-trial
+// figure is bench/servo_move_vf_bench.cpp), LINEWORK_SEED the first seed.
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <support/property.hpp>
+
+#include "../../apps/src/tune_vf_scenario.hpp"
+
+namespace {
+
+using namespace linework;
+namespace lt = linework::testing;
+namespace vf = linework::apps::vf;
+
+constexpr double kDeg = M_PI / 180.0;
+
+vf::Scenario scenario(const std::string& spec) {
+  return vf::loadScenario("models/robots/lw6_boom/robot.yaml",
+                          "models/scenes/pole_crossarm/environment.yaml",
+                          "sim/perturbations/" + spec + ".yaml");
+}
+
+/// The acceptance request (also the bench's): constant gain 1/s, 0.2 s feature filter,
+/// tolerance 0.015 px on the controllable error for 10 frames (sideways 1 px = Z / f =
+/// 1.56 / 554 = 2.8 mm, and a lateral shift d of both points gives an RMS over the 8
+/// coordinates of about d / (2.8 mm * sqrt 2): 0.015 px ~ 0.06 mm; depth is 6x coarser).
+servo::MoveVFRequest acceptanceRequest() {
+  servo::MoveVFRequest r;
+  r.gain = {servo::GainLaw::kConstant, 1.0, 0.0, 0.0};
+  r.filter_time_constant_s = 0.2;
+  r.tolerance_px = 0.015;
+  r.hold_frames = 10;
+  r.timeout_s = 20.0;
+  return r;
+}
+
+// Exactness: with the truth equal to the models and no noise the only errors left are the
+// joint servos' settling (micrometres) and the stop tolerance: 0.02 px ~ 0.08 mm is an
+// upper bound of the image of the remaining error, so the tip must be within 0.1 mm and
+// the axis within 0.1 deg (0.1 mm over the 50 mm between the servoed points is 0.11 deg).
+TEST(MoveVFSim, WithoutErrorsTheTipEndsOnTheHoleAxis) {
+  vf::Scenario sc = scenario("none");
+  sc.bolt_sigma_px = 0.0;
+  sc.hole_sigma_px = 0.0;
+  sc.hole_rotation_sigma_rad = 0.0;
+  sc.movep_offset_m = Eigen::Vector3d(0.01, -0.005, 0.0);
+  const vf::Trial t = vf::runTrial(sc, 1, acceptanceRequest());
+  ASSERT_TRUE(t.setup_ok) << t.message;
+  std::printf("[ figure   ] %s; axis %.4f mm, angle %.4f deg, depth %.4f mm\n",
+              t.vf.report().c_str(), t.axis_error_m * 1e3, t.angle_rad / kDeg,
+              t.depth_error_m * 1e3);
+  ASSERT_EQ(t.vf.status, servo::MoveVFStatus::kAligned) << t.vf.report();
+  EXPECT_LT(t.axis_error_m, 0.1e-3);
+  EXPECT_LT(t.angle_rad, 0.1 * kDeg);
+  EXPECT_LT(std::abs(t.depth_error_m), 0.1e-3);
+}
+
+// What MoveVF corrects (issue 7): kinematics off by 2 mm / 0.5 deg, mount by 5 mm / 1 deg,
+// intrinsics, T_left_right and the grasp off too (sim/perturbations/movevf.yaml), one frame
+// of latency, but noise-free pixels: the end point then depends on the images only, so the
+// tip must end on the true axis to the stop tolerance. 0.001 px of controllable image error
+// is at most ~0.015 mm of depth (15 mm per px of disparity at 1.56 m, see move_vf.hpp) and
+// 0.003 mm sideways; 0.02 mm and 0.02 deg (0.02 mm over the 50 mm tip-tail) leave margin.
+TEST(MoveVFSim, PerturbedRobotMountAndCalibrationAreCorrectedExactly) {
+  vf::Scenario sc = scenario("movevf");
+  sc.bolt_sigma_px = 0.0;
+  sc.hole_sigma_px = 0.0;
+  sc.hole_rotation_sigma_rad = 0.0;
+  servo::MoveVFRequest r = acceptanceRequest();
+  r.tolerance_px = 0.001;
+  const int n = lt::trials(3);
+  const std::uint64_t seed0 = lt::seed(11);
+  for (int i = 0; i < n; ++i) {
+    const vf::Trial t = vf::runTrial(sc, seed0 + i, r);
+    ASSERT_TRUE(t.setup_ok) << t.message << lt::replay();
+    std::printf("[ figure   ] seed %llu: MoveP %.2f mm %.3f deg -> MoveVF %.4f mm %.4f deg; %s\n",
+                static_cast<unsigned long long>(t.seed), t.movep_axis_error_m * 1e3,
+                t.movep_angle_rad / kDeg, t.axis_error_m * 1e3, t.angle_rad / kDeg,
+                t.vf.report().c_str());
+    EXPECT_EQ(t.vf.status, servo::MoveVFStatus::kAligned) << t.vf.report() << lt::replay();
+    EXPECT_GE(t.movep_axis_error_m, 3e-3) << "MoveP alone is off by the model errors";
+    EXPECT_LT(t.axis_error_m, 0.02e-3) << "seed " << t.seed << lt::replay();
+    EXPECT_LT(t.angle_rad, 0.02 * kDeg) << "seed " << t.seed << lt::replay();
+  }
+}
+
+// The same with image noise (0.1 px per bolt coordinate and frame, 0.01 px on the hole
+// centre, 0.119 deg per axis of hole orientation error; see tune_vf_scenario.hpp): the end
+// point is then noise-limited. Bound: the hole's 0.014 px disparity noise is 0.2 mm of
+// depth, 0.13 mm sideways (sin 40 deg), the bolt's loop-averaged noise adds about as much;
+// 3 sigma of their sum is ~0.6 mm; the angle: 0.119 deg per axis of orientation error plus
+// ~0.2 mm over 50 mm (0.23 deg), 3 sigma ~1 deg. Asserted: within 0.8 mm and 1.2 deg, and
+// at least 20 times closer to the axis than MoveP left it. (The issue's 0.3 mm in 99 % is
+// NOT met at this noise: see bench/servo_move_vf_bench.cpp.)
+TEST(MoveVFSim, WithImageNoiseTheEndPointIsNoiseLimited) {
+  const vf::Scenario sc = scenario("movevf");
+  servo::MoveVFRequest r = acceptanceRequest();
+  const int n = lt::trials(3);
+  const std::uint64_t seed0 = lt::seed(11);
+  for (int i = 0; i < n; ++i) {
+    const vf::Trial t = vf::runTrial(sc, seed0 + i, r);
+    ASSERT_TRUE(t.setup_ok) << t.message << lt::replay();
+    std::printf("[ figure   ] seed %llu: MoveP %.2f mm %.3f deg -> MoveVF %.4f mm %.4f deg; %s\n",
+                static_cast<unsigned long long>(t.seed), t.movep_axis_error_m * 1e3,
+                t.movep_angle_rad / kDeg, t.axis_error_m * 1e3, t.angle_rad / kDeg,
+                t.vf.report().c_str());
+    EXPECT_TRUE(t.vf.status == servo::MoveVFStatus::kAligned ||
+                t.vf.status == servo::MoveVFStatus::kTimeout)
+        << t.vf.report();
+    EXPECT_LT(t.axis_error_m, 0.8e-3) << "seed " << t.seed << lt::replay();
+    EXPECT_LT(t.angle_rad, 1.2 * kDeg) << "seed " << t.seed << lt::replay();
+    EXPECT_LT(t.axis_error_m * 20, t.movep_axis_error_m) << "seed " << t.seed << lt::replay();
+  }
+}
+
+// Lost features: the bolt disappears at frame 10; after max_lost_frames frames MoveVF
+// stops the arm (hold) and says why; "stopped" is checked on the truth.
+TEST(MoveVFSim, LostFeaturesStopTheArmWithAReport) {
+  vf::Scenario sc = scenario("movevf");
+  sc.hide_from_frame = 10;
+  servo::MoveVFRequest r = acceptanceRequest();
+  r.max_lost_frames = 4;
+  const vf::Trial t = vf::runTrial(sc, 3, r);
+  ASSERT_TRUE(t.setup_ok) << t.message;
+  EXPECT_EQ(t.vf.status, servo::MoveVFStatus::kFeaturesLost);
+  EXPECT_THAT(t.vf.message,
+              ::testing::StartsWith("MoveVF: features lost for 4 consecutive frames (bolt not seen "
+                                    "in both images (frame "));
+  EXPECT_THAT(t.vf.message, ::testing::EndsWith("); arm stopped"));
+  EXPECT_EQ(t.vf.lost_frames, 4 + 1) << "one latency frame at the start, then 4";
+  // Stopped: hold() commands the measured joints, so the tip moves only by the servos'
+  // lag behind the last command: at most the 20 mm/s speed limit for a frame (25 ms), 0.5 mm.
+  std::printf("[ figure   ] drift after the stop %.4f mm\n", t.stop_drift_m * 1e3);
+  EXPECT_LT(t.stop_drift_m, 0.5e-3);
+}
+
+TEST(MoveVFSim, TimeoutStopsTheArm) {
+  const vf::Scenario sc = scenario("movevf");
+  servo::MoveVFRequest r = acceptanceRequest();
+  r.timeout_s = 0.5;  // 20 frames: far too short for the ~30 mm MoveP leaves
+  const vf::Trial t = vf::runTrial(sc, 5, r);
+  ASSERT_TRUE(t.setup_ok) << t.message;
+  EXPECT_EQ(t.vf.status, servo::MoveVFStatus::kTimeout);
+  EXPECT_EQ(t.vf.iterations, 20);
+  EXPECT_THAT(t.vf.message, ::testing::StartsWith("MoveVF: not aligned within 0.5 s (error "));
+  EXPECT_THAT(t.vf.message, ::testing::EndsWith(" px, tolerance 0.015 px)"));
+}
+
+TEST(MoveVF, InvalidRequestsAreRefusedBeforeMoving) {
+  const vf::Scenario sc = scenario("none");
+  const auto refused = [&](servo::MoveVFRequest r) {
+    const vf::Trial t = vf::runTrial(sc, 1, r);
+    EXPECT_TRUE(t.setup_ok) << t.message;
+    EXPECT_EQ(t.vf.status, servo::MoveVFStatus::kInvalidRequest);
+    EXPECT_EQ(t.vf.iterations, 0);
+    return t.vf.message;
+  };
+  servo::MoveVFRequest r = acceptanceRequest();
+  r.gain.lambda_0 = -1;
+  EXPECT_EQ(refused(r), "MoveVF: invalid request: gain.lambda_0 must be finite and > 0, got -1");
+  r = acceptanceRequest();
+  r.gain = {servo::GainLaw::kAdaptive, 2.0, 3.0, 30.0};
+  EXPECT_EQ(refused(r),
+            "MoveVF: invalid request: gain.lambda_inf must be below gain.lambda_0 (2), got 3");
+  r = acceptanceRequest();
+  r.tolerance_px = 0;
+  EXPECT_EQ(refused(r), "MoveVF: invalid request: tolerance_px must be finite and > 0, got 0");
+  r = acceptanceRequest();
+  r.hold_frames = 0;
+  EXPECT_EQ(refused(r), "MoveVF: invalid request: hold_frames must be >= 1, got 0");
+  r = acceptanceRequest();
+  r.max_velocity_mps = NAN;
+  EXPECT_EQ(refused(r),
+            "MoveVF: invalid request: max_velocity_mps must be finite and > 0, got nan");
+  r = acceptanceRequest();
+  r.filter_time_constant_s = -0.1;
+  EXPECT_EQ(refused(r),
+            "MoveVF: invalid request: filter_time_constant_s must be finite and >= 0, got -0.1");
+  r = acceptanceRequest();
+  r.approach_m = 5.0;  // the goal would be 5 m in front of the hole: behind the cameras' view
+  EXPECT_EQ(refused(r),
+            "MoveVF: invalid request: the desired tip point (T_left_hole, approach_m) is not in "
+            "the left image");
+}
+
+TEST(MoveVF, InvalidPoseIsRefused) {
+  const vf::Scenario sc = scenario("none");
+  // runTrial overwrites the poses; test the check directly on a streamer-free request.
+  servo::MoveVFRequest r = acceptanceRequest();
+  r.T_left_hole.linear() *= 2.0;  // not a rotation
+  sim::World world = sim::World::build(sc.robot, sc.scene);
+  servo::PoseStreamer streamer(sc.robot, world.arm(), "bolt_tip");
+  sim::SimBoltFeatures features(world, sim::SimStereoCameraSetup{sc.rig, sc.rig});
+  const servo::MoveVFSummary s =
+      servo::MoveVF(sc.rig).run(r, streamer, features, [] { return true; });
+  EXPECT_EQ(s.status, servo::MoveVFStatus::kInvalidRequest);
+  EXPECT_EQ(s.message, "MoveVF: invalid request: T_left_hole is not a finite rigid transform");
+}
+
+}  // namespace
