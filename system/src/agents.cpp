@@ -528,6 +528,8 @@ void AgentHost::Impl::runAgent(const std::string& name, std::promise<void>& read
                       fixed(dp * 1e3, 4) + " mm, " + fixed(dr / kDeg, 4) +
                       " deg: their Environment DBs are out of step"));
         }
+        log::info("system", name + ": ControlMoveP: executing a " +
+                                fixed(plan.trajectory.duration(), 3) + " s move");
         const servo::MovePSummary s = movep.execute(plan, ctl, [&] {
           be.step(10);
           publishState();

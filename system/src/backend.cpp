@@ -26,17 +26,25 @@ SimBackend::SimBackend(models::RobotModel nominal_robot_in, models::Environment 
 }
 
 void SimBackend::step(int n) {
-  double sim_elapsed = 0.0;
+  using Clock = std::chrono::steady_clock;
+  Clock::time_point due;
   {
     std::lock_guard<std::mutex> lock(mutex);
     world.step(n);
-    sim_elapsed = world.time_s() - sim_start_s;
+    if (!realtime) return;
+    const auto sim_elapsed = std::chrono::duration_cast<Clock::duration>(
+        std::chrono::duration<double>(world.time_s() - sim_start_s));
+    const auto now = Clock::now();
+    due = wall_start + sim_elapsed;
+    // Behind the wall clock by more than 50 ms (the simulation waited for a command, or
+    // the machine is slow): pace from now on instead of catching up at full speed, so a
+    // motion always takes its simulated time in wall time.
+    if (due + std::chrono::milliseconds(50) < now) {
+      wall_start = now - sim_elapsed;
+      due = now;
+    }
   }
-  if (realtime) {
-    const auto due = wall_start + std::chrono::duration_cast<std::chrono::steady_clock::duration>(
-                                      std::chrono::duration<double>(sim_elapsed));
-    std::this_thread::sleep_until(due);
-  }
+  std::this_thread::sleep_until(due);
 }
 
 Eigen::Isometry3d SimBackend::truePose(const std::string& frame) {

@@ -196,9 +196,15 @@ TEST(AgentProcesses, LosingTheArmControllerStopsTheTaskNamingIt) {
   std::thread sender([&] {
     sent = runLinework("send 'Man-machineInterface/TaskInstruction/SlowMoveP' --config " + cfg);
   });
-  // Wait until the arm moves (robot state appears in the hardware log? no: poll the planner
-  // log for nothing; the move lasts 6 s of wall time after about 1 s of start-up).
-  std::this_thread::sleep_for(std::chrono::milliseconds(2500));
+  // Wait until the ArmController logs that the move runs (it lasts about 5 s of wall time
+  // from then on, paced to the clock), then one more second, and kill it mid-move.
+  for (int k = 0; k < 600; ++k) {
+    if (readText(dir / "hardware.log").find("ControlMoveP: executing") != std::string::npos) break;
+    std::this_thread::sleep_for(std::chrono::milliseconds(100));
+  }
+  EXPECT_NE(readText(dir / "hardware.log").find("ControlMoveP: executing"), std::string::npos)
+      << readText(dir / "hardware.log");
+  std::this_thread::sleep_for(std::chrono::milliseconds(1000));
   hardware.kill(SIGKILL);
   sender.join();
   EXPECT_EQ(sent.status, 1) << sent.output;
