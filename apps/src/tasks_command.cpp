@@ -15,7 +15,7 @@
 
 #include <linework/models/kinematics.hpp>
 #include <linework/models/pose.hpp>
-#include <linework/servo/ik.hpp>
+#include <linework/system/system.hpp>
 #include <linework/tasks/registry.hpp>
 #include <linework/tasks/sheet.hpp>
 
@@ -109,40 +109,9 @@ void printDiagnostics(const tasks::CommandTable& table) {
   std::cerr.flush();
 }
 
-// The MoveP reachability check on servo's IK (file comment).
-tasks::ReachabilityCheck ikReachability(const tasks::SheetContext& c) {
-  const auto kin = std::make_shared<const models::Kinematics>(*c.robot);
-  const auto ik = std::make_shared<const servo::ArmIk>(*kin);
-  const Eigen::VectorXd q_seed = kin->armPositions(c.robot->state);
-  const Eigen::Isometry3d T_world_base = kin->worldBase(kin->platformPositions(c.robot->state));
-  const auto robot = c.robot;
-  const auto env = c.environment;
-  return [kin, ik, q_seed, T_world_base, robot, env](
-             const std::string&, const Eigen::Isometry3d& T_frame_tcp,
-             const std::string& frame) -> std::optional<std::string> {
-    Eigen::Isometry3d T_world_frame = Eigen::Isometry3d::Identity();
-    if (frame == "world") {
-    } else if (env && env->hasFrame(frame)) {
-      T_world_frame = env->worldPose(frame);
-    } else if (kin->hasFrame(frame)) {
-      T_world_frame = kin->fkWorld(robot->state, frame);
-    } else {
-      return "unknown frame '" + frame + "'";
-    }
-    const Eigen::Isometry3d T_base_tcp = T_world_base.inverse() * T_world_frame * T_frame_tcp;
-    Eigen::VectorXd q;
-    const servo::IkSummary summary = ik->solve(T_base_tcp, q_seed, q);
-    if (summary.solved()) return std::nullopt;
-    std::string why(servo::toString(summary.status));
-    if (*summary.detail) why += std::string(" (") + summary.detail + ")";
-    return why;
-  };
-}
-
+// The TaskPlanner's own sheet check: IK reachability at the present state (file comment).
 tasks::SheetContext context(const TasksArgs& args) {
-  tasks::SheetContext c = tasks::SheetContext::load(args.robot_file, args.scene_file);
-  c.reachable = ikReachability(c);
-  return c;
+  return system::checkedContext(args.robot_file, args.scene_file);
 }
 
 int list(const TasksArgs& args) {

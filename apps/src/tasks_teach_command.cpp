@@ -38,6 +38,7 @@
 #include <linework/models/robot.hpp>
 #include <linework/servo/pose_streamer.hpp>
 #include <linework/sim/world.hpp>
+#include <linework/system/system.hpp>
 #include <linework/tasks/registry.hpp>
 #include <linework/tasks/sheet.hpp>
 
@@ -235,8 +236,9 @@ class Teacher {
   Eigen::VectorXd q_platform_;
 };
 
+// The TaskPlanner's sheet check (with IK reachability).
 tasks::SheetContext teachContext(const TeachArgs& args) {
-  return tasks::SheetContext::load(args.robot_file, args.scene_file);
+  return system::checkedContext(args.robot_file, args.scene_file);
 }
 
 /// Checks `text` as a sheet; the diagnostics text when it has errors, else "".

@@ -23,6 +23,7 @@
 #include <sstream>
 
 #include <linework/calibration/calibration_file.hpp>
+#include <linework/datasets/import.hpp>
 #include <linework/models/errors.hpp>
 #include <linework/models/mesh.hpp>
 #include <linework/models/pose.hpp>
@@ -61,36 +62,11 @@ std::string framePath(const std::string& pattern, int frame) {
   return buf;
 }
 
-void checkPattern(const std::string& pattern, const char* option) {
-  int conversions = 0;
-  for (std::size_t i = 0; i < pattern.size(); ++i) {
-    if (pattern[i] != '%') continue;
-    if (i + 1 < pattern.size() && pattern[i + 1] == '%') {
-      ++i;
-      continue;
-    }
-    std::size_t j = i + 1;
-    while (j < pattern.size() &&
-           std::string("0123456789-+ #").find(pattern[j]) != std::string::npos)
-      ++j;
-    if (j >= pattern.size() || std::string("diu").find(pattern[j]) == std::string::npos) {
-      throw std::invalid_argument(std::string(option) + ": pattern '" + pattern +
-                                  "' must use an integer conversion such as %04d");
-    }
-    ++conversions;
-    i = j;
-  }
-  if (conversions != 1) {
-    throw std::invalid_argument(std::string(option) + ": pattern '" + pattern +
-                                "' must have exactly one integer conversion (e.g. Image_%04d.pgm)");
-  }
-}
-
 int runTrack(const TrackArgs& args) {
-  checkPattern(args.images, "--images");
+  datasets::checkFramePattern(args.images, "--images");
   const bool stereo = !args.right_images.empty();
   if (stereo) {
-    checkPattern(args.right_images, "--right-images");
+    datasets::checkFramePattern(args.right_images, "--right-images");
     if (args.calib.empty()) throw std::invalid_argument("--right-images needs --calib stereo.yaml");
   }
   if (!args.intrinsics.empty() && !args.camera.empty()) {

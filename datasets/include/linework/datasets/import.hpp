@@ -101,4 +101,10 @@ void checkFramePattern(const std::string& pattern, const std::string& what);
 /// The pattern formatted with `frame`.
 std::string formatFramePattern(const std::string& pattern, int frame);
 
+/// Checks a printf frame pattern: exactly one integer conversion (%d, %04d, %i, %u; %%
+/// for a literal %). Throws std::invalid_argument "<what>: pattern '<p>' must ...".
+void checkFramePattern(const std::string& pattern, const std::string& what);
+/// The pattern with `frame` substituted. Throws std::invalid_argument when it does not fit.
+std::string formatFramePattern(const std::string& pattern, int frame);
+
 }  // namespace linework::datasets
