@@ -69,3 +69,9 @@ target_compile_definitions(datasets_replay_bench PRIVATE
                            LINEWORK_BENCH_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
                            LINEWORK_BENCH_EXE="$<TARGET_FILE:linework>")
 add_dependencies(datasets_replay_bench linework)
+
+# Vision (pose refinement, helper trk): the crossarm's pose refined on one rendered stereo pair
+# at the robot's default state over seeded default perturbations, and findHole's axis with it.
+add_executable(vision_pose_refinement_bench vision_pose_refinement_bench.cpp)
+target_link_libraries(vision_pose_refinement_bench PRIVATE linework::vision linework::sim)
+target_include_directories(vision_pose_refinement_bench PRIVATE ${PROJECT_SOURCE_DIR}/tests)

@@ -31,9 +31,10 @@ vf::Scenario load() {
 }
 
 double g_tolerance_px = 0.015;
+servo::MoveVFRequest g_defaults;  // the settle fields (arguments 5 and 6)
 
 servo::MoveVFRequest request() {
-  servo::MoveVFRequest r;
+  servo::MoveVFRequest r = g_defaults;
   r.gain = {servo::GainLaw::kConstant, 1.0, 0.0, 0.0};
   r.filter_time_constant_s = 0.2;
   r.tolerance_px = g_tolerance_px;
@@ -91,8 +92,11 @@ void acceptance(int n, double bolt_sigma, double hole_sigma) {
   vf::Scenario sc = load();
   sc.bolt_sigma_px = bolt_sigma;
   sc.hole_sigma_px = hole_sigma;
+  // Diagnostics: LINEWORK_BENCH_HOLE_ROT_DEG sets the hole's orientation error per axis.
+  if (const char* rot = std::getenv("LINEWORK_BENCH_HOLE_ROT_DEG"))
+    sc.hole_rotation_sigma_rad = std::atof(rot) * M_PI / 180;
   int aligned = 0, ok = 0, movep_far = 0, setup_failed = 0;
-  std::vector<double> mm, deg, movep_mm, t_conv, iter_ms;
+  std::vector<double> mm, deg, movep_mm, t_conv, iter_ms, settle_s, settle_frames, corrections;
   for (int i = 0; i < n; ++i) {
     const vf::Trial t = vf::runTrial(sc, 1000 + i, request());
     if (!t.setup_ok) {
@@ -109,7 +113,16 @@ void acceptance(int n, double bolt_sigma, double hole_sigma) {
       t_conv.push_back(t.vf.duration_s);
     }
     if (t.vf.iterations > 0) iter_ms.push_back(1e3 * t.vf_wall_s / t.vf.iterations);
-    ok += t.vf.ok() && t.axis_error_m < 0.3e-3 && t.angle_rad < 0.5 * M_PI / 180;
+    const bool good = t.vf.ok() && t.axis_error_m < 0.3e-3 && t.angle_rad < 0.5 * M_PI / 180;
+    ok += good;
+    if (t.vf.settle_start_s >= 0) {
+      settle_s.push_back(t.vf.duration_s - t.vf.settle_start_s);
+      settle_frames.push_back(t.vf.settle_frames);
+      corrections.push_back(t.vf.settle_corrections);
+    }
+    if (!good || std::getenv("LINEWORK_BENCH_VERBOSE"))
+      std::printf("seed %d: %.3f mm, %.3f deg; %s\n", 1000 + i, t.axis_error_m * 1e3,
+                  t.angle_rad * 180 / M_PI, t.vf.report().c_str());
   }
   const auto mean = [](const std::vector<double>& v) {
     return v.empty() ? NAN : std::accumulate(v.begin(), v.end(), 0.0) / v.size();
@@ -136,6 +149,10 @@ void acceptance(int n, double bolt_sigma, double hole_sigma) {
       "  time to converge mean %.2f s, max %.2f s; servo computation (incl. streamer IK) "
       "%.3f ms per iteration\n",
       mean(t_conv), pct(t_conv, 1), mean(iter_ms));
+  std::printf(
+      "  settle phase in %zu trials: mean %.2f s (max %.2f s), %.0f frames averaged, %.1f "
+      "corrections\n",
+      settle_s.size(), mean(settle_s), pct(settle_s, 1), mean(settle_frames), mean(corrections));
 }
 
 }  // namespace
@@ -147,6 +164,8 @@ int main(int argc, char** argv) {
   const double bolt = argc > 2 ? std::atof(argv[2]) : 0.1;
   const double hole = argc > 3 ? std::atof(argv[3]) : 0.01;
   if (argc > 4) g_tolerance_px = std::atof(argv[4]);
+  if (argc > 5) g_defaults.settle_error_px = std::atof(argv[5]);
+  if (argc > 6) g_defaults.settle_start_px = std::atof(argv[6]);
   if (n > 0) acceptance(n, bolt, hole);
   return 0;
 }

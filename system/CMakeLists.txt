@@ -10,5 +10,5 @@ linework_add_module(system
     src/run.cpp
     src/pictures.cpp
   PUBLIC_DEPS linework::models linework::tasks linework::agents
-  PRIVATE_DEPS linework::sim linework::servo linework::vision linework::calibration
+  PRIVATE_DEPS linework::sim linework::servo linework::vision linework::calibration linework::datasets
                yaml-cpp nlohmann_json::nlohmann_json opencv_core opencv_imgproc opencv_imgcodecs)

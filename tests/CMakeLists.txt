@@ -95,8 +95,14 @@ linework_add_test(apps_datasets_cli_test SOURCES apps/datasets_cli_test.cpp
                   DEPS linework::datasets nlohmann_json::nlohmann_json LABELS apps datasets RUNS_CLI)
 
 linework_add_test(system_test SOURCES system/system_test.cpp
-                  DEPS linework::system linework::agents linework::tasks nlohmann_json::nlohmann_json
+                  DEPS linework::system linework::agents linework::tasks linework::datasets
+                       nlohmann_json::nlohmann_json
                   LABELS system)
 linework_add_test(apps_run_cli_test SOURCES apps/run_cli_test.cpp
-                  DEPS linework::system linework::agents nlohmann_json::nlohmann_json
+                  DEPS linework::system linework::agents linework::datasets nlohmann_json::nlohmann_json
                   LABELS system apps RUNS_CLI)
+
+# Vision (pose refinement, helper trk): the crossarm's pose refined on one rendered stereo pair
+# from the Environment DB prior, seeded default perturbations; refusals; findHole with it.
+linework_add_test(vision_pose_refinement_test SOURCES vision/pose_refinement_test.cpp
+                  DEPS linework::vision linework::sim LABELS vision)

@@ -11,6 +11,7 @@ linework_add_module(vision
     src/tracker.cpp
     src/tracker_visp.cpp
     src/tracker_model.cpp
+    src/pose_refinement.cpp
     src/apriltag.cpp
     src/overlay.cpp
   PUBLIC_DEPS linework::models linework::calibration

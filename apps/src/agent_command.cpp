@@ -8,15 +8,28 @@
 //   linework send 'Man-machineInterface/TaskInstruction/InsertBolt' [--config F] [--to A]
 //       Sends one message (default to the TaskPlanner) and prints the result; a
 //       TaskInstruction prints the task report. Exit 0 succeeded, 1 failed, 2 bad input.
+//   linework send 'Man-machineInterface/Pause'    (also Resume, Step, Abort, Status)
+//       Controls the task the TaskPlanner runs (system.hpp, "Task control") and prints
+//       its reply, e.g. TaskPlanner/Status/status/Paused/task=InsertBolt/index=2/...
+//       Sent as Man-machineInterface-<pid>: the running TaskInstruction's sender holds
+//       the name Man-machineInterface on the bus.
 //   linework mmi [--config F] [--db tasks/sheets]
 //       Lists the executable tasks of the Task knowledge DB (TaskOrder_<Name>.txt), reads
-//       the choice (number or name) from stdin and sends its TaskInstruction.
+//       the choice (number or name) from stdin and sends its TaskInstruction. While the
+//       task runs, further lines of stdin control it: p (Pause), s (Step), r (Resume),
+//       a (Abort), ? (Status); the TaskPlanner's replies are printed as they come, then
+//       the task report. Exit 0 succeeded, 1 failed, 2 bad input.
 //
 // Without --config the bus is tcp on loopback, ports 47810-47812 (system/config/system.yaml).
+#include <poll.h>
+#include <unistd.h>
+
 #include <CLI/CLI.hpp>
 #include <atomic>
 #include <csignal>
 #include <iostream>
+#include <map>
+#include <optional>
 #include <sstream>
 #include <thread>
 
@@ -32,6 +45,8 @@
 namespace linework::apps {
 
 namespace {
+
+using namespace std::chrono_literals;
 
 std::atomic<bool> g_stop{false};
 extern "C" void onSignal(int) { g_stop = true; }
@@ -60,6 +75,11 @@ std::vector<std::string> splitNames(const std::string& text) {
     if (!item.empty()) out.push_back(item);
   if (out.empty()) throw std::invalid_argument("agent: name at least one agent");
   return out;
+}
+
+bool isTaskControl(const std::string& command) {
+  return command == "Pause" || command == "Resume" || command == "Step" || command == "Abort" ||
+         command == "Status";
 }
 
 int runAgents(const std::string& names_text, const BusArgs& bus, const std::string& out,
@@ -91,7 +111,13 @@ int sendText(const std::string& text, const std::string& to, const BusArgs& bus)
   agents::AgentLink::Options lo;
   lo.heartbeat_period_s = c.heartbeat_period_s;
   lo.security = c.security;
-  agents::AgentLink link(context, parsed.message.sender, c.endpoints, lo);
+  agents::Message message = parsed.message;
+  // Task control comes from a second console of the same operator while the first one
+  // (the TaskInstruction's sender) still holds its name on the bus, which the broker
+  // would refuse twice: it is sent as <Sender>-<pid>.
+  if (to == "TaskPlanner" && isTaskControl(message.command))
+    message.sender += "-" + std::to_string(::getpid());
+  agents::AgentLink link(context, message.sender, c.endpoints, lo);
   agents::HeartbeatMonitor monitor(context, c.endpoints, c.heartbeat_period_s, c.heartbeat_misses,
                                    c.security);
   // Give the connection and the first heartbeats a moment.
@@ -108,13 +134,124 @@ int sendText(const std::string& text, const std::string& to, const BusArgs& bus)
     return r.status == tasks::TaskStatus::Succeeded ? 0 : 1;
   }
   const agents::RequestResult r =
-      link.request(to, parsed.message, std::chrono::duration<double>(bus.timeout_s), &monitor);
+      link.request(to, message, std::chrono::duration<double>(bus.timeout_s), &monitor);
   if (r.status != agents::RequestStatus::kOk) {
     std::cout << to << ": " << agents::toString(r.status) << ": " << r.reason << "\n";
     return 1;
   }
   std::cout << agents::formatMessage(r.result) << "\n";
   return 0;
+}
+
+// Lines of stdin read with read(2), so that nothing is buffered out of sight of poll(2).
+class StdinLines {
+ public:
+  /// The next line (without '\n'); nullopt at the end of input or after `timeout_ms`
+  /// without a whole line (-1: wait for one).
+  std::optional<std::string> next(int timeout_ms) {
+    for (;;) {
+      const auto nl = buffer_.find('\n');
+      if (nl != std::string::npos) {
+        std::string line = buffer_.substr(0, nl);
+        buffer_.erase(0, nl + 1);
+        return line;
+      }
+      if (eof_) {
+        if (buffer_.empty()) return std::nullopt;
+        std::string line;
+        line.swap(buffer_);
+        return line;
+      }
+      pollfd p{0, POLLIN, 0};
+      if (::poll(&p, 1, timeout_ms) <= 0) return std::nullopt;
+      char chunk[256];
+      const ssize_t n = ::read(0, chunk, sizeof chunk);
+      if (n <= 0)
+        eof_ = true;
+      else
+        buffer_.append(chunk, std::size_t(n));
+    }
+  }
+  bool eof() const { return eof_ && buffer_.empty(); }
+
+ private:
+  std::string buffer_;
+  bool eof_ = false;
+};
+
+// The MMI's TaskInstruction, with the task control read from stdin while it runs.
+int runTaskWithControl(const std::string& task, const BusArgs& bus, StdinLines& in) {
+  system::SystemConfig c = loadConfig(bus.config_file);
+  auto context = std::make_shared<agents::BusContext>();
+  agents::AgentLink::Options lo;
+  lo.heartbeat_period_s = c.heartbeat_period_s;
+  lo.security = c.security;
+  const std::string me = "Man-machineInterface";
+  agents::AgentLink link(context, me, c.endpoints, lo);
+  agents::HeartbeatMonitor monitor(context, c.endpoints, c.heartbeat_period_s, c.heartbeat_misses,
+                                   c.security);
+  const auto start = std::chrono::steady_clock::now();
+  while (!monitor.alive("TaskPlanner") && std::chrono::steady_clock::now() < start + 5s)
+    std::this_thread::sleep_for(20ms);
+  const std::uint64_t id = link.send("TaskPlanner", agents::Message{me, "TaskInstruction", {task}});
+  std::cout << "while it runs: p pause, s step, r resume, a abort, ? status (then Enter)\n"
+            << std::flush;
+  const std::map<std::string, std::string> keys = {
+      {"p", "Pause"},  {"pause", "Pause"},   {"s", "Step"},  {"step", "Step"},
+      {"r", "Resume"}, {"resume", "Resume"}, {"a", "Abort"}, {"abort", "Abort"},
+      {"?", "Status"}, {"status", "Status"}};
+  const auto deadline = std::chrono::steady_clock::now() +
+                        std::chrono::duration_cast<std::chrono::steady_clock::duration>(
+                            std::chrono::duration<double>(bus.timeout_s));
+  bool acked = false;
+  const auto sent = std::chrono::steady_clock::now();
+  for (;;) {
+    if (!in.eof()) {
+      if (auto line = in.next(20)) {
+        while (!line->empty() && std::isspace(static_cast<unsigned char>(line->back())))
+          line->pop_back();
+        const auto k = keys.find(*line);
+        if (k != keys.end())
+          link.send("TaskPlanner", agents::Message{me, k->second, {}});
+        else if (!line->empty())
+          std::cout << "'" << *line << "': p pause, s step, r resume, a abort, ? status\n"
+                    << std::flush;
+      }
+    } else {
+      std::this_thread::sleep_for(20ms);
+    }
+    agents::Envelope e;
+    while (link.receive(e, 0s) == agents::ReceiveStatus::kOk) {
+      if (e.id == id && e.kind == agents::Kind::kAck) {
+        acked = true;
+      } else if (e.id == id && e.kind == agents::Kind::kResult) {
+        tasks::TaskReport r = system::decodeTaskReport(agents::parseResult(e.message));
+        if (r.task.empty()) r.task = task;
+        std::cout << r.summary();
+        if (!r.message.empty()) std::cout << r.message << "\n";
+        return r.status == tasks::TaskStatus::Succeeded ? 0 : 1;
+      } else if (e.id == id && e.kind == agents::Kind::kReject) {
+        std::cout << "TaskInstruction/" << task << " rejected: " << e.text << "\n";
+        return 1;
+      } else if (e.kind == agents::Kind::kResult || e.kind == agents::Kind::kReject) {
+        std::cout << e.text << "\n" << std::flush;  // a control command's reply
+      }
+    }
+    const auto now = std::chrono::steady_clock::now();
+    if (!acked && now > sent + 5s) {
+      std::cout << "TaskInstruction/" << task
+                << " to the TaskPlanner: no acknowledgement (is the TaskPlanner running?)\n";
+      return 1;
+    }
+    if (acked && monitor.lost("TaskPlanner")) {
+      std::cout << "TaskInstruction/" << task << ": lost the TaskPlanner (no heartbeats)\n";
+      return 1;
+    }
+    if (now > deadline) {
+      std::cout << "TaskInstruction/" << task << ": no result within " << bus.timeout_s << " s\n";
+      return 1;
+    }
+  }
 }
 
 int runMmi(const BusArgs& bus, const std::string& db_folder) {
@@ -127,8 +264,10 @@ int runMmi(const BusArgs& bus, const std::string& db_folder) {
   if (entries.empty())
     throw std::invalid_argument("mmi: no TaskOrder_<Name>.txt in " + db.folder());
   std::cout << "Task to run (number or name): " << std::flush;
-  std::string choice;
-  if (!std::getline(std::cin, choice)) throw std::invalid_argument("mmi: no choice on stdin");
+  StdinLines in;
+  const std::optional<std::string> line = in.next(-1);
+  if (!line) throw std::invalid_argument("mmi: no choice on stdin");
+  std::string choice = *line;
   while (!choice.empty() && std::isspace(static_cast<unsigned char>(choice.back())))
     choice.pop_back();
   std::string task;
@@ -137,7 +276,7 @@ int runMmi(const BusArgs& bus, const std::string& db_folder) {
   if (task.empty())
     throw std::invalid_argument("mmi: '" + choice + "' is not one of the tasks listed");
   std::cout << "\nsending Man-machineInterface/TaskInstruction/" << task << "\n";
-  return sendText("Man-machineInterface/TaskInstruction/" + task, "TaskPlanner", bus);
+  return runTaskWithControl(task, bus, in);
 }
 
 }  // namespace

@@ -119,8 +119,8 @@ int inspect(const InspectArgs& args) {
     out << "\nThe robot has no stereo pair: Find cannot triangulate.\n";
   }
   out << "\nThe InsertBolt task (Find -> MoveP -> MoveVF -> MoveFC) is "
-         "tasks/sheets/TaskOrder_InsertBolt.txt (linework tasks show InsertBolt); it will run "
-         "end to end once MoveVF, MoveFC and the agents land.\n";
+         "tasks/sheets/TaskOrder_InsertBolt.txt (linework tasks show InsertBolt); run it in "
+         "simulation with: linework run tasks/sheets/TaskOrder_InsertBolt.txt --out DIR\n";
   std::cout << out.str();
   return 0;
 }

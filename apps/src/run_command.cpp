@@ -3,7 +3,11 @@
 //
 //   linework run tasks/sheets/TaskOrder_InsertBolt.txt [--robot R] [--scene S]
 //                [--trials N] [--seed S] [--perturb FILE] [--plugin LIB...] [--no-pictures]
-//                [--realtime] --out DIR
+//                [--realtime] [--record REC_DIR] --out DIR
+//
+// --record REC_DIR records the run as a Linework dataset (run.hpp, "Recording"); evaluate
+// Find against the truth with `linework eval REC_DIR --estimates REC_DIR/estimates --out E`.
+// It cannot be combined with --trials.
 //
 // Exit status: 0 the task succeeded (every trial), 1 it failed (the report names the
 // line), 2 bad input (a sheet with errors: nothing runs, every file:line:column printed).
@@ -26,6 +30,7 @@ struct RunArgs {
   std::uint64_t seed = 1;
   bool no_pictures = false;
   bool realtime = false;
+  std::string record_dir;
 };
 
 int runRun(const RunArgs& a) {
@@ -40,6 +45,8 @@ int runRun(const RunArgs& a) {
   o.config.realtime = a.realtime;
   o.sheet = a.sheet;
   o.trials = a.trials;
+  o.record_dir = a.record_dir;
+  system::checkRecordDir(o.record_dir, o.trials);  // exit 2 before anything runs
   const tasks::CommandTable table = system::checkSheet(o.config, o.sheet);
   if (!table.ok()) {
     std::cerr << table.diagnosticsText();
@@ -60,6 +67,16 @@ int runRun(const RunArgs& a) {
   std::cout << "report: " << r.report_file << "\n";
   if (!r.strip_file.empty()) std::cout << "pictures: " << r.strip_file << "\n";
   for (const auto& p : r.plots) std::cout << "plot: " << p << "\n";
+  if (!r.recording.dir.empty()) {
+    const auto& rec = r.recording;
+    std::cout << "recording: " << rec.dir << " (" << rec.frames << " frame"
+              << (rec.frames == 1 ? "" : "s") << ", " << rec.movevf_samples
+              << " MoveVF samples in movevf/points.csv"
+              << (rec.rejected ? ", " + std::to_string(rec.rejected) + " frames refused" : "")
+              << ")" << (rec.ok ? "" : "; FAILED: " + rec.error) << "\n"
+              << "evaluate: linework eval " << rec.dir << " --estimates " << rec.dir
+              << "/estimates --out " << rec.dir << "/eval\n";
+  }
   return r.success ? 0 : 1;
 }
 
@@ -81,6 +98,9 @@ void addRunCommand(CLI::App& app, CommandSet& commands) {
   run->add_option("--plugin", args->plugins, "Shared library adding commands");
   run->add_flag("--no-pictures", args->no_pictures, "Skip the CG display's pictures");
   run->add_flag("--realtime", args->realtime, "Pace the simulation to the wall clock");
+  run->add_option("--record", args->record_dir,
+                  "Record the run as a dataset (Find's stereo frames, truth, robot state, "
+                  "estimates) into this new folder");
   commands.add(run, [args]() { return runRun(*args); });
 }
 

@@ -4,7 +4,7 @@
 //   linework tune-vf [--robot R] [--scene S] [--perturbation SPEC.yaml]
 //                    --gains GRID [--trials N] [--seed S] --out DIR
 //                    [--bolt-sigma PX] [--hole-sigma PX] [--tolerance PX] [--filter S]
-//                    [--timeout S] [--no-plots]
+//                    [--timeout S] [--settle-error PX] [--no-plots]
 //
 // GRID (whitespace is not allowed):
 //   constant:<from>..<to>:<count>      count gains evenly from..to (count >= 1; 1: from)
@@ -54,7 +54,8 @@ struct TuneVfArgs {
   int trials = 5;
   long long seed = 1;
   double bolt_sigma_px = 0.1, hole_sigma_px = 0.01, tolerance_px = 0.02, filter_s = 0.2;
-  double timeout_s = 20.0;
+  double timeout_s = 30.0;
+  double settle_error_px = servo::MoveVFRequest{}.settle_error_px;  ///< 0: no settle phase.
   bool no_plots = false;
 };
 
@@ -185,7 +186,8 @@ int runTuneVf(const TuneVfArgs& a) {
   const std::vector<servo::VfGain> gains = parseGrid(a.gains);
   for (const auto& [v, name] : {std::pair{a.bolt_sigma_px, "--bolt-sigma"},
                                 {a.hole_sigma_px, "--hole-sigma"},
-                                {a.filter_s, "--filter"}})
+                                {a.filter_s, "--filter"},
+                                {a.settle_error_px, "--settle-error"}})
     if (!(std::isfinite(v) && v >= 0))
       throw std::invalid_argument(std::string(name) + " must be finite and >= 0, got " +
                                   std::to_string(v));
@@ -214,6 +216,7 @@ int runTuneVf(const TuneVfArgs& a) {
       req.filter_time_constant_s = a.filter_s;
       req.tolerance_px = a.tolerance_px;
       req.timeout_s = a.timeout_s;
+      req.settle_error_px = a.settle_error_px;
       const vf::Trial t = vf::runTrial(sc, std::uint64_t(a.seed + i), req);
       ++r.trials;
       if (!t.setup_ok) {
@@ -402,6 +405,10 @@ void addTuneVfCommand(CLI::App& app, CommandSet& commands) {
   cmd->add_option("--filter", args->filter_s, "Feature low-pass time constant, s")
       ->capture_default_str();
   cmd->add_option("--timeout", args->timeout_s, "MoveVF timeout, s")->capture_default_str();
+  cmd->add_option("--settle-error", args->settle_error_px,
+                  "MoveVF settle phase: standard error of the averaged image error to reach, px "
+                  "(0: no settle phase)")
+      ->capture_default_str();
   cmd->add_flag("--no-plots", args->no_plots, "Do not run gnuplot");
   commands.add(cmd, [args]() { return runTuneVf(*args); });
 }

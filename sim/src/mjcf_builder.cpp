@@ -800,6 +800,42 @@ class MjcfWriter {
 
   // --- Environment ----------------------------------------------------------------------
 
+  /// The frame of a feature's site in its object: the feature's pose, except for a hole
+  /// drilled through a box. Environment::drilledHoles drills such a hole along the box
+  /// axis nearest to the hole's z, through the point where the hole's axis meets the
+  /// entry face (the DB allows a hole axis up to kDrillAxisToleranceDeg off a box axis,
+  /// and a perturbed hole is tilted: 0.4 deg is typical of the default perturbation).
+  /// The drawn mesh and the collision ring are that bore, so the site, which is the
+  /// ground truth of the hole (World::trueWorldPose), is put on it: origin at the entry
+  /// point, z along the box axis into the material, x the feature's x made orthogonal
+  /// to z. Otherwise Find would see, and MoveFC would feel, a hole up to 0.5 mm (the
+  /// tilt over the 75 mm bore) and 0.4 deg away from the true hole MoveVF is scored
+  /// against.
+  Eigen::Isometry3d siteFrame(const models::Object& o, const models::Feature& f) const {
+    if (f.type != models::FeatureType::Hole || o.shape.kind != models::ObjectShape::Kind::Box ||
+        !o.shape.drill_holes)
+      return f.T_obj_feature;
+    for (const models::BoxHole& h : env_.drilledHoles(o)) {
+      if (h.name != f.name) continue;
+      const Eigen::Vector3d z_feature = f.T_obj_feature.linear().col(2);
+      Eigen::Vector3d z = Eigen::Vector3d::Zero();
+      z[h.axis] = z_feature[h.axis] > 0 ? 1.0 : -1.0;
+      const double face = -0.5 * o.shape.size_m[h.axis] * z[h.axis];
+      const int u = h.axis == 0 ? 1 : 0, v = h.axis == 2 ? 1 : 2;
+      Eigen::Vector3d entry;
+      entry[h.axis] = face;
+      entry[u] = h.centre_m.x();
+      entry[v] = h.centre_m.y();
+      Eigen::Vector3d x = f.T_obj_feature.linear().col(0);
+      x = (x - z * z.dot(x)).normalized();  // |x.z| <= sin(tolerance): well defined
+      Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
+      T.linear() << x, z.cross(x), z;
+      T.translation() = entry;
+      return T;
+    }
+    return f.T_obj_feature;
+  }
+
   void writeEnvironment(std::ostringstream& out) {
     for (const models::Object& o : env_.objects()) {
       const std::string pad = "    ";
@@ -930,7 +966,7 @@ class MjcfWriter {
         }
       }
       for (const models::Feature& f : o.features) {
-        out << pad << "  <site" << attr("name", f.name) << poseAttrs(f.T_obj_feature) << "/>\n";
+        out << pad << "  <site" << attr("name", f.name) << poseAttrs(siteFrame(o, f)) << "/>\n";
       }
       out << pad << "</body>\n";
     }

@@ -24,7 +24,7 @@ bus:
   transport: tcp               # tcp (several processes) or inproc (one process)
   host: 127.0.0.1              # loopback by default; another address for several machines
   first_port: 47810            # commands, state in, state out: 47810, 47811, 47812
-  heartbeat_period_s: 0.1      # a silent agent is lost after heartbeat_misses periods
+  heartbeat_period_s: 0.25     # a silent agent is lost after heartbeat_misses periods
   heartbeat_misses: 3
   # curve:                     # optional ZeroMQ CURVE (keys: Z85, 40 characters each)
   #   server_public_key: ...   # every process

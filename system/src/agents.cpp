@@ -1,18 +1,25 @@
 // The eight agents' handler tables and the AgentHost that runs them (system.hpp).
+#include <unistd.h>
+
 #include <algorithm>
+#include <cstdint>
 #include <deque>
 #include <filesystem>
 #include <fstream>
 #include <future>
+#include <limits>
 #include <map>
 #include <mutex>
 #include <numbers>
+#include <optional>
 #include <set>
+#include <sstream>
 #include <thread>
 
 #include <linework/agents/agent.hpp>
 #include <linework/agents/bus_dispatcher.hpp>
 #include <linework/calibration/calibration_file.hpp>
+#include <linework/datasets/recorder.hpp>
 #include <linework/models/kinematics.hpp>
 #include <linework/models/log.hpp>
 #include <linework/servo/arm_controller.hpp>
@@ -28,6 +35,8 @@
 #include <linework/system/system.hpp>
 #include <linework/vision/find.hpp>
 #include <linework/vision/overlay.hpp>
+#include <linework/vision/pose_refinement.hpp>
+#include <linework/vision/tracker_model.hpp>
 
 #include "backend.hpp"
 #include "pictures.hpp"
@@ -142,17 +151,24 @@ class LockedFt final : public models::ForceTorqueSensor {
 
 class LockedFeatures final : public vision::ServoFeatureSource {
  public:
-  LockedFeatures(SimBackend& b, vision::ServoFeatureSource& f) : b_(b), f_(f) {}
+  /// Called after each measurement with the backend's mutex held (it may read the World,
+  /// and must not lock the mutex again).
+  using Observer = std::function<void(models::DeviceStatus, const vision::BoltImagePoints&)>;
+  LockedFeatures(SimBackend& b, vision::ServoFeatureSource& f, Observer observer = {})
+      : b_(b), f_(f), observer_(std::move(observer)) {}
   double tailOffset_m() const override { return f_.tailOffset_m(); }
   models::DeviceStatus measure(vision::BoltImagePoints& p) override {
     std::lock_guard<std::mutex> lock(b_.mutex);
-    return f_.measure(p);
+    const models::DeviceStatus st = f_.measure(p);
+    if (observer_) observer_(st, p);
+    return st;
   }
   std::string lastError() const override { return f_.lastError(); }
 
  private:
   SimBackend& b_;
   vision::ServoFeatureSource& f_;
+  Observer observer_;
 };
 
 class ModelArm final : public models::Arm {
@@ -205,6 +221,25 @@ struct AgentHost::Impl {
   std::deque<std::promise<void>> ready;
   std::mutex counts_mutex;
   std::map<std::string, std::pair<std::uint64_t, std::uint64_t>> counts;
+
+  // Recording (system.hpp, "Recording"): used by the VisionSystem (Find frames) and the
+  // ArmController (MoveVF points) threads, under record_mutex.
+  mutable std::mutex record_mutex;
+  std::unique_ptr<datasets::Recorder> recorder;
+  RecordingInfo recording;
+  double last_stamp_s = -1.0;
+  std::ofstream movevf_log;
+  int movevf_moves = 0;
+
+  void openRecording();
+  void closeRecording();
+  /// One Find frame into the dataset; `be` locked inside.
+  void recordFindFrame(const models::StereoFrame& frame, const std::string& hole,
+                       const vision::FindResult& result, const Eigen::Isometry3d& T_world_left_true,
+                       const models::RobotModel& believed);
+  /// A MoveVF measurement (the backend's mutex is held by the caller).
+  void recordMoveVF(models::DeviceStatus status, const vision::BoltImagePoints& p,
+                    const std::string& tip, const std::string& hole);
 
   agents::AgentLink::Options linkOptions() const {
     agents::AgentLink::Options o;
@@ -292,6 +327,181 @@ void notify(agents::Agent& agent, const std::vector<std::string>& to, const std:
   }
 }
 
+// The TaskPlanner's bus requests, made on the worker thread that runs
+// tasks::TaskPlanner::execute(), carried out by the TaskPlanner's own thread, which owns
+// the link (system.hpp, "Task control"). One request at a time (the planner is sequential).
+class RelayDispatcher final : public tasks::CommandDispatcher {
+ public:
+  struct Job {
+    std::string to;
+    Message message;
+    std::chrono::duration<double> timeout{0};
+    const tasks::CancelToken* cancel = nullptr;
+    bool only_if_alive = false;
+    std::promise<agents::RequestResult> done;
+  };
+
+  RelayDispatcher(std::string self, const tasks::CommandRegistry& local)
+      : self_(std::move(self)), local_(local) {}
+
+  CommandResult dispatch(const tasks::CommandLine& line,
+                         const tasks::CancelToken& cancel) override {
+    if (line.agent == self_) return local_.run(line, cancel);  // Wait runs here
+    // The line's fields as written (the receiver types them again).
+    const agents::ParsedMessage parsed = agents::parseMessage(self_ + "/" + line.text);
+    const Message command{self_, line.command,
+                          parsed.ok ? parsed.message.fields : std::vector<std::string>{}};
+    const agents::RequestResult r =
+        request(line.agent, command, std::chrono::seconds(900), &cancel, false);
+    switch (r.status) {
+      case agents::RequestStatus::kOk:
+        return agents::parseResult(r.result);
+      case agents::RequestStatus::kCancelled:
+        return CommandResult::aborted(r.reason);
+      case agents::RequestStatus::kNoAck:
+        return CommandResult::failure(r.reason + " (is the " + line.agent + " agent running?)");
+      case agents::RequestStatus::kAgentLost:
+        return CommandResult::failure("lost agent " + line.agent + ": " + r.reason);
+      default:
+        return CommandResult::failure(r.reason);
+    }
+  }
+
+  /// From the worker thread: blocks until the TaskPlanner's thread has the result.
+  agents::RequestResult request(const std::string& to, const Message& message,
+                                std::chrono::duration<double> timeout,
+                                const tasks::CancelToken* cancel, bool only_if_alive) {
+    auto job = std::make_shared<Job>();
+    job->to = to;
+    job->message = message;
+    job->timeout = timeout;
+    job->cancel = cancel;
+    job->only_if_alive = only_if_alive;
+    std::future<agents::RequestResult> result = job->done.get_future();
+    {
+      std::lock_guard<std::mutex> lock(mutex_);
+      queue_.push_back(job);
+    }
+    return result.get();
+  }
+
+  /// From the TaskPlanner's thread: the next request to make, if any.
+  std::shared_ptr<Job> next() {
+    std::lock_guard<std::mutex> lock(mutex_);
+    if (queue_.empty()) return nullptr;
+    auto job = queue_.front();
+    queue_.pop_front();
+    return job;
+  }
+
+ private:
+  std::string self_;
+  const tasks::CommandRegistry& local_;
+  std::mutex mutex_;
+  std::deque<std::shared_ptr<Job>> queue_;
+};
+
+// The request in flight of a RelayDispatcher, carried out on the link's thread: the same
+// outcomes and texts as agents::AgentLink::request().
+class RelayPump {
+ public:
+  RelayPump(agents::AgentLink& link, const agents::HeartbeatMonitor& monitor,
+            RelayDispatcher& relay, double ack_timeout_s)
+      : link_(link), monitor_(monitor), relay_(relay), ack_timeout_s_(ack_timeout_s) {}
+
+  /// Starts the next request, checks deadlines, cancellation and heartbeats.
+  void poll() {
+    if (!job_) start();
+    if (!job_) return;
+    const auto now = Clock::now();
+    agents::RequestResult r;
+    if (!acked_ && now >= start_ + seconds(ack_timeout_s_)) {
+      r.status = agents::RequestStatus::kNoAck;
+      r.reason = "no acknowledgement from '" + job_->to + "' within " +
+                 std::to_string(ack_timeout_s_) + " s";
+    } else if (now >= start_ + seconds(job_->timeout.count())) {
+      r.status = agents::RequestStatus::kTimeout;
+      r.reason = "'" + job_->to + "' acknowledged " + job_->message.command +
+                 " but sent no result within " + std::to_string(job_->timeout.count()) + " s";
+    } else if (job_->cancel && job_->cancel->cancelled()) {
+      try {
+        link_.send(job_->to, Message{link_.name(), "Abort", {job_->message.command}});
+      } catch (const std::exception&) {
+        // Best effort, as AgentLink::request.
+      }
+      r.status = agents::RequestStatus::kCancelled;
+      r.reason = job_->message.command + " on '" + job_->to + "' cancelled by " + link_.name();
+    } else if (acked_ && monitor_.lost(job_->to)) {
+      r.status = agents::RequestStatus::kAgentLost;
+      r.reason = "agent '" + job_->to + "' stopped sending heartbeats (silent for more than " +
+                 std::to_string(monitor_.lossThreshold_s()) + " s) while running " +
+                 job_->message.command;
+    } else {
+      return;
+    }
+    finish(std::move(r));
+  }
+
+  /// A result, rejection or acknowledgement that came in outside a request().
+  void onReply(const Envelope& e) {
+    if (!job_ || e.id != id_) return;
+    if (e.kind == agents::Kind::kAck && e.peer == job_->to) {
+      acked_ = true;
+    } else if (e.kind == agents::Kind::kReject) {
+      agents::RequestResult r;
+      r.status = agents::RequestStatus::kRejected;
+      const agents::ParsedMessage p = agents::parseMessage(e.text);
+      r.reason = p.ok && !p.message.fields.empty() ? p.message.fields.back() : e.text;
+      finish(std::move(r));
+    } else if (e.kind == agents::Kind::kResult && e.peer == job_->to) {
+      agents::RequestResult r;
+      r.status = agents::RequestStatus::kOk;
+      r.result = e.message;
+      finish(std::move(r));
+    }
+  }
+
+ private:
+  using Clock = std::chrono::steady_clock;
+  static Clock::duration seconds(double s) {
+    return std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(s));
+  }
+  void start() {
+    job_ = relay_.next();
+    if (!job_) return;
+    acked_ = false;
+    start_ = Clock::now();
+    if (job_->only_if_alive && !monitor_.alive(job_->to)) {
+      agents::RequestResult r;
+      r.status = agents::RequestStatus::kNoAck;
+      r.reason = "'" + job_->to + "' is not running";
+      finish(std::move(r));
+      return;
+    }
+    try {
+      id_ = link_.send(job_->to, job_->message);
+    } catch (const std::invalid_argument& ex) {
+      agents::RequestResult r;
+      r.status = agents::RequestStatus::kInvalid;
+      r.reason = ex.what();
+      finish(std::move(r));
+    }
+  }
+  void finish(agents::RequestResult r) {
+    job_->done.set_value(std::move(r));
+    job_.reset();
+  }
+
+  agents::AgentLink& link_;
+  const agents::HeartbeatMonitor& monitor_;
+  RelayDispatcher& relay_;
+  double ack_timeout_s_;
+  std::shared_ptr<RelayDispatcher::Job> job_;
+  std::uint64_t id_ = 0;
+  bool acked_ = false;
+  Clock::time_point start_;
+};
+
 void writeCsv(const std::string& path, const std::string& header,
               const std::vector<std::vector<double>>& rows) {
   std::ofstream out(path);
@@ -303,6 +513,148 @@ void writeCsv(const std::string& path, const std::string& header,
 }
 
 }  // namespace
+
+namespace {
+
+// "no data yet" -> "no_data_yet" (one CSV token).
+std::string token(std::string_view text) {
+  std::string t(text);
+  std::replace(t.begin(), t.end(), ' ', '_');
+  return t;
+}
+
+std::vector<std::string> recordedJoints(const models::RobotModel& robot) {
+  std::vector<std::string> names = robot.platformJointNames();
+  for (const auto& n : robot.armJointNames()) names.push_back(n);
+  return names;
+}
+
+}  // namespace
+
+void AgentHost::Impl::openRecording() {
+  const SystemConfig::Record& rc = config.record;
+  datasets::RecorderOptions ro;
+  ro.description = rc.description;
+  ro.created_by = "linework run --record";
+  ro.calibration_file = robot.stereo ? robot.stereo->calibration_path : "";
+  ro.joint_names = recordedJoints(robot);
+  ro.has_right = true;
+  ro.has_tool_pose = true;
+  ro.tracked_object = rc.object;
+  ro.camera = "stereo_left";
+  recorder = std::make_unique<datasets::Recorder>(rc.dir, ro);  // throws runtime_error
+  recording.dir = rc.dir;
+  std::filesystem::create_directories(std::filesystem::path(rc.dir) / "movevf");
+  movevf_log.open(std::filesystem::path(rc.dir) / "movevf" / "points.csv");
+  if (!movevf_log) throw std::runtime_error(rc.dir + "/movevf/points.csv: cannot write");
+  movevf_log << "move,t_s,frame,stamp_s,status,tip_left_u,tip_left_v,tail_left_u,tail_left_v,"
+                "tip_right_u,tip_right_v,tail_right_u,tail_right_v,true_tip_x,true_tip_y,"
+                "true_tip_z,true_hole_x,true_hole_y,true_hole_z\n";
+  movevf_log.flush();
+}
+
+void AgentHost::Impl::closeRecording() {
+  std::lock_guard<std::mutex> lock(record_mutex);
+  if (!recorder) return;
+  if (!recorder->close()) {
+    recording.ok = false;
+    recording.error = recorder->lastError();
+    log::error("system", "recording " + recording.dir + ": " + recording.error);
+  }
+  recording.frames = recorder->framesRecorded();
+  movevf_log.close();
+  recorder.reset();
+}
+
+void AgentHost::Impl::recordFindFrame(const models::StereoFrame& frame, const std::string& hole,
+                                      const vision::FindResult& result,
+                                      const Eigen::Isometry3d& T_world_left_true,
+                                      const models::RobotModel& believed) {
+  if (!recorder) return;
+  datasets::RecordedFrame f;
+  const std::vector<std::string> joints = recordedJoints(believed);
+  f.joint_positions.resize(Eigen::Index(joints.size()));
+  for (std::size_t i = 0; i < joints.size(); ++i) {
+    const auto it = believed.state.positions.find(joints[i]);
+    f.joint_positions[Eigen::Index(i)] = it == believed.state.positions.end() ? 0.0 : it->second;
+  }
+  const models::Kinematics kin(believed);
+  f.T_world_tool = kin.fkWorld(believed.state, believed.tool.tcp_frame);
+  // Truth, as simulated now (nothing moves during Find, so also when the frame was rendered).
+  {
+    std::lock_guard<std::mutex> world_lock(backend->mutex);
+    const auto truth = [&](const std::string& name) {
+      try {
+        f.truth_poses.push_back({0, name, backend->world.trueWorldPose(name)});
+      } catch (const std::out_of_range&) {
+        // A feature that is not a frame of the World (none in the bundled scenes).
+      }
+    };
+    f.truth_poses.push_back({0, "stereo_left", T_world_left_true});
+    for (const auto& o : backend->nominal_env.objects()) {
+      truth(o.name);
+      for (const auto& ft : o.features) truth(ft.name);
+    }
+    truth(believed.tool.tcp_frame);
+    if (believed.tool.held_object) truth(believed.tool.held_object->tip_frame);
+    f.truth_points.push_back({0, hole, backend->world.trueWorldPose(hole).translation()});
+  }
+  // The World's mutex is released first: recordMoveVF takes the two the other way round.
+  std::lock_guard<std::mutex> lock(record_mutex);
+  if (!recorder) return;
+  f.stamp_s = frame.stamp_s > last_stamp_s ? frame.stamp_s : last_stamp_s + 1e-6;
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  datasets::PointEstimate pt;
+  pt.name = hole;
+  pt.ref = "world";
+  pt.status = std::string(vision::toString(result.summary.status));
+  pt.p_m = result.ok() ? result.centre_world.p_m : Eigen::Vector3d::Constant(nan);
+  if (result.ok()) pt.covariance_m2 = result.centre_world.covariance_m2;
+  f.points.push_back(pt);
+  datasets::PoseEstimate pose;
+  pose.object = hole;
+  pose.ref = "world";
+  pose.status = pt.status;
+  if (result.ok() && result.hole_world.T_frame_obj.matrix().allFinite())
+    pose.T_ref_obj = result.hole_world.T_frame_obj;
+  pose.residual_px = result.centre_world.residual_px;
+  f.poses.push_back(pose);
+  const datasets::RecordStatus st = recorder->record(frame, f);
+  if (st == datasets::RecordStatus::kRecorded) {
+    last_stamp_s = f.stamp_s;
+  } else {
+    recording.error = recorder->lastError();
+    if (st == datasets::RecordStatus::kRejected) ++recording.rejected;
+    if (st == datasets::RecordStatus::kFailed) recording.ok = false;
+    log::warn("system",
+              "recording: frame " + std::string(datasets::toString(st)) + ": " + recording.error);
+  }
+  recording.frames = recorder->framesRecorded();
+}
+
+void AgentHost::Impl::recordMoveVF(models::DeviceStatus status, const vision::BoltImagePoints& p,
+                                   const std::string& tip, const std::string& hole) {
+  std::lock_guard<std::mutex> lock(record_mutex);
+  if (!recorder || !movevf_log) return;
+  const bool ok = status == models::DeviceStatus::kOk;
+  const Eigen::Vector3d t = backend->world.trueWorldPose(tip).translation();
+  const Eigen::Vector3d h = backend->world.trueWorldPose(hole).translation();
+  std::ostringstream row;
+  row << movevf_moves << ',' << exact(backend->world.time_s()) << ',' << p.frame << ','
+      << exact(p.stamp_s) << ',' << (ok ? std::string("ok") : token(models::toString(status)));
+  for (const Eigen::Vector2d* px : {&p.tip_px[0], &p.tail_px[0], &p.tip_px[1], &p.tail_px[1]})
+    row << ',' << (ok ? exact(px->x()) : "nan") << ',' << (ok ? exact(px->y()) : "nan");
+  for (int i = 0; i < 3; ++i) row << ',' << exact(t[i]);
+  for (int i = 0; i < 3; ++i) row << ',' << exact(h[i]);
+  movevf_log << row.str() << '\n';
+  movevf_log.flush();
+  if (!movevf_log) {
+    recording.ok = false;
+    recording.error = recording.dir + "/movevf/points.csv: write failed";
+  } else {
+    ++recording.movevf_samples;
+  }
+}
 
 void AgentHost::Impl::loop(agents::Agent& agent) {
   agent.unsolicited = [](const Envelope&) {};
@@ -326,32 +678,102 @@ void AgentHost::Impl::runAgent(const std::string& name, std::promise<void>& read
     if (name == "TaskPlanner") {
       agents::HeartbeatMonitor monitor(context, endpoints, config.heartbeat_period_s,
                                        config.heartbeat_misses, config.security);
-      agents::BusDispatcher::Options dopt;
-      dopt.local_registry = &reg;
-      dopt.default_timeout = std::chrono::seconds(900);
-      agents::BusDispatcher dispatcher(agent.link(), &monitor, dopt);
+      RelayDispatcher relay(name, reg);
+      RelayPump pump(agent.link(), monitor, relay, agents::AgentLink::Options{}.ack_timeout_s);
+      agent.unsolicited = [&pump](const Envelope& e) { pump.onReply(e); };
       tasks::SheetContext ctx = checkedContext(config.robot_file, config.scene_file);
       tasks::TaskPlanner::Options popt;
       popt.task_db = config.task_db;
-      tasks::TaskPlanner planner(reg, ctx, dispatcher, popt);
+      // Reads the instructions; each task runs on a planner of its own (start_paused).
+      const tasks::TaskPlanner reader(reg, ctx, relay, popt);
       const bool pictures = config.pictures && !out.empty();
-      planner.setObserver([&](const tasks::CommandRecord& rec, bool finished) {
+      // Runs on the worker thread (the observer runs on execute()'s thread).
+      const auto observer = [&](const tasks::CommandRecord& rec, bool finished) {
         if (!finished || !pictures || rec.status != tasks::CommandStatus::Succeeded) return;
-        if (!monitor.alive("CGDisplay")) return;
         char label[64];
         std::snprintf(label, sizeof label, "view_%02zu_%s", rec.index + 1, rec.command.c_str());
-        const auto r = agent.link().request("CGDisplay", Message{name, "Snapshot", {label}},
-                                            std::chrono::seconds(60), &monitor);
+        const auto r = relay.request("CGDisplay", Message{name, "Snapshot", {label}},
+                                     std::chrono::seconds(60), nullptr, true);
         if (r.status != agents::RequestStatus::kOk)
           log::warn("system", "TaskPlanner: no picture from CGDisplay: " + r.reason);
+      };
+      // Task control (system.hpp). Everything below runs on this agent's thread.
+      std::unique_ptr<tasks::TaskPlanner> running;
+      tasks::CommandTable running_table;
+      bool start_paused = false;     // Pause/Step while idle
+      bool pause_requested = false;  // Pause/Step while running, until Resume
+      const auto status = [&](const std::string& what) {
+        std::vector<std::string> f = {what};
+        if (!running || running->state() == tasks::PlannerState::Idle) {
+          f.push_back("Idle");
+          return f;
+        }
+        const bool paused = running->state() == tasks::PlannerState::Paused;
+        f.push_back(paused ? "Paused" : pause_requested ? "Pausing" : "Running");
+        const std::size_t i = running->currentIndex();
+        f.push_back("task=" + running_table.task);
+        f.push_back("index=" + std::to_string(i + 1));
+        f.push_back("commands=" + std::to_string(running_table.commands.size()));
+        if (i < running_table.commands.size()) {
+          const tasks::CommandLine& c = running_table.commands[i];
+          f.push_back("name=" + c.command);
+          f.push_back("line=" + std::to_string(c.where.line));
+          f.push_back("where=" + c.where.str());
+        }
+        return f;
+      };
+      agent.on("Status", [&](const Envelope&) {
+        return Message{name, "Status", status("status")};
+      });
+      agent.on("Pause", [&](const Envelope&) {
+        if (!running) {
+          start_paused = true;
+          return Message{name, "Pause", status("armed: the next task starts paused")};
+        }
+        const bool already = running->state() == tasks::PlannerState::Paused;
+        running->pause();
+        pause_requested = true;
+        return Message{name, "Pause", status(already ? "paused" : "pausing")};
+      });
+      agent.on("Step", [&](const Envelope&) {
+        if (!running) {
+          start_paused = true;
+          return Message{name, "Step", status("armed: the next task starts paused")};
+        }
+        const bool paused = running->state() == tasks::PlannerState::Paused;
+        running->step();
+        pause_requested = true;
+        if (paused) {
+          // Reply once the step has begun, so that Status right after says so.
+          running->waitForState(tasks::PlannerState::Running, std::chrono::milliseconds(500));
+        }
+        return Message{name, "Step", status(paused ? "stepping" : "pausing")};
+      });
+      agent.on("Resume", [&](const Envelope&) {
+        start_paused = false;
+        if (!running) return Message{name, "Resume", status("not running")};
+        running->resume();
+        pause_requested = false;
+        return Message{name, "Resume", status("resuming")};
+      });
+      agent.on("Abort", [&](const Envelope&) {
+        start_paused = false;
+        if (!running) return Message{name, "Abort", status("not running")};
+        // The state as the Abort found it (the task may be over by the time of the reply).
+        Message reply{name, "Abort", status("aborting")};
+        running->abort();
+        return reply;
       });
       agent.on("TaskInstruction", [&](const Envelope& e) {
         if (e.message.fields.empty() || e.message.fields[0].empty())
           throw std::invalid_argument("TaskInstruction needs a task name");
         const std::string task = e.message.fields[0];
+        if (running)
+          throw std::invalid_argument("task " + running_table.task +
+                                      " is running; Abort it or wait for its end");
         tasks::CommandTable table;
         try {
-          table = planner.receive("TaskInstruction", task);
+          table = reader.receive("TaskInstruction", task);
         } catch (const models::ParseError& ex) {
           return agents::formatResult(name, "TaskInstruction",
                                       failure(std::string("bad task sheet: ") + ex.what()));
@@ -374,17 +796,51 @@ void AgentHost::Impl::runAgent(const std::string& name, std::promise<void>& read
                         fixed(config.startup_wait_s, 1) + " s); task " + task + " not started"));
           }
         }
-        const tasks::TaskReport report = planner.execute(table);
+        tasks::TaskPlanner::Options o = popt;
+        o.start_paused = start_paused;
+        start_paused = false;
+        pause_requested = o.start_paused;
+        running = std::make_unique<tasks::TaskPlanner>(reg, ctx, relay, o);
+        running->setObserver(observer);
+        running_table = table;
+        std::future<tasks::TaskReport> done = std::async(
+            std::launch::async, [&planner = *running, &table] { return planner.execute(table); });
+        // This thread keeps serving the bus: control commands (handled by nested turns of
+        // the main loop; a second TaskInstruction is rejected above) and the relayed
+        // requests of the worker.
+        bool stopping = false;
+        while (done.wait_for(std::chrono::seconds(0)) != std::future_status::ready) {
+          agent.runOnce(std::chrono::milliseconds(5));
+          pump.poll();
+          {
+            std::lock_guard<std::mutex> lock(counts_mutex);
+            counts[agent.name()] = {agent.handled(), agent.rejected()};
+          }
+          if (stop.load() && !stopping) {
+            running->abort();
+            stopping = true;
+          }
+        }
+        tasks::TaskReport report;
+        try {
+          report = done.get();
+        } catch (...) {
+          running.reset();
+          throw;
+        }
+        running.reset();
+        pause_requested = false;
         log::info("system", "task " + task + ": " + tasks::toString(report.status) +
                                 (report.message.empty() ? "" : " (" + report.message + ")"));
         return agents::formatResult(name, "TaskInstruction", encodeTaskReport(report));
       });
-      agent.on("Abort", [&](const Envelope&) {
-        planner.abort();
-        return Message{name, "Abort", {"aborting"}};
-      });
       ready.set_value();
-      loop(agent);
+      while (!stop.load()) {
+        agent.runOnce(std::chrono::milliseconds(20));
+        pump.poll();
+        std::lock_guard<std::mutex> lock(counts_mutex);
+        counts[agent.name()] = {agent.handled(), agent.rejected()};
+      }
       return;
     }
 
@@ -580,7 +1036,18 @@ void AgentHost::Impl::runAgent(const std::string& name, std::promise<void>& read
         sim::SimBoltFeatures sim_features(
             be.world, sim::simCameraSetup(be.nominal_rig, be.perturbation, dbs.robot.stereo->frame),
             fo);
-        LockedFeatures features(be, sim_features);
+        LockedFeatures::Observer record_points;
+        if (recorder) {
+          {
+            std::lock_guard<std::mutex> lock(record_mutex);
+            ++movevf_moves;
+          }
+          record_points = [this, tip, hole](models::DeviceStatus st,
+                                            const vision::BoltImagePoints& p) {
+            recordMoveVF(st, p, tip, hole);
+          };
+        }
+        LockedFeatures features(be, sim_features, record_points);
         const models::Kinematics kin(dbs.robot);
         const Eigen::Isometry3d T_bw = T_base_world();
         servo::MoveVFRequest req;
@@ -598,6 +1065,14 @@ void AgentHost::Impl::runAgent(const std::string& name, std::promise<void>& read
         req.timeout_s = line.number("timeout");
         req.max_velocity_mps = line.number("max_velocity");
         req.max_angular_velocity_radps = line.number("max_angular_velocity");
+        sim::HoleMeasurement ideal_input;  // for the true_input_* figures below
+        {
+          sim::HoleMeasurementOptions ideal;
+          ideal.position_sigma_px = 0.0;
+          ideal.rotation_sigma_rad = 0.0;
+          std::lock_guard<std::mutex> lock(be.mutex);
+          ideal_input = sim::measureHoleForServo(be.world, sim_features.setup(), hole, ideal);
+        }
         const servo::MoveVF vf(be.nominal_rig);
         const servo::MoveVFSummary s = vf.run(req, streamer, features, [&] {
           be.step(20);
@@ -610,9 +1085,10 @@ void AgentHost::Impl::runAgent(const std::string& name, std::promise<void>& read
         r.message = oneLine("MoveVF " + std::string(servo::toString(s.status)) + ": " + s.report());
         if (s.ok()) {
           // Aligned: the images say the tip is on the hole axis, approach_m before the entry.
-          // That relative measurement does not carry the stereo depth bias of Find's world
-          // pose, so the hole is re-placed there (axis = the tip's z) for MoveFC, and the
-          // Environment DBs are updated with it (UpdateEnvironmentDB).
+          // That relative measurement does not carry the mount error of Find's world pose
+          // (it keeps Find's own image error, true_input_* below), so the hole is re-placed
+          // there (axis = the tip's z) for MoveFC, and the Environment DBs are updated with
+          // it (UpdateEnvironmentDB).
           const models::Kinematics k(dbs.robot);
           const Eigen::Isometry3d T_world_tip_model = k.fkWorld(dbs.robot.state, tip);
           Eigen::Isometry3d T_world_hole_vf = T_world_tip_model;
@@ -635,6 +1111,27 @@ void AgentHost::Impl::runAgent(const std::string& name, std::promise<void>& read
                  detail::angleBetween(T_hole_tip.linear().col(2), Eigen::Vector3d::UnitZ()) / kDeg,
                  3);
         addValue(r, "true_standoff_mm", -1e3 * p.z(), 3);
+        // MoveVF's input against the truth: T_left_hole (Find's, through the Environment
+        // DB) against the hole as a perfect Find would measure it in the BELIEVED left
+        // camera (the true entry centre and axis projected into the true cameras and
+        // triangulated with the believed rig, no noise: sim::measureHoleForServo). The
+        // servo puts the tip on its input's axis in that believed space, so these are the
+        // part of the true_* errors above that no servoing can remove: depth is signed
+        // along the line of sight (+: farther), where 0.1 px of disparity is 1.5 mm.
+        {
+          const sim::HoleMeasurement& m = ideal_input;
+          if (m.ok) {
+            const Eigen::Vector3d d = req.T_left_hole.translation() - m.T_left_hole.translation();
+            const Eigen::Vector3d los = m.T_left_hole.translation().normalized();
+            addValue(r, "true_input_error_mm", 1e3 * d.norm(), 3);
+            addValue(r, "true_input_depth_error_mm", 1e3 * d.dot(los), 3);
+            addValue(r, "true_input_axis_error_deg",
+                     detail::angleBetween(req.T_left_hole.linear().col(2),
+                                          m.T_left_hole.linear().col(2)) /
+                         kDeg,
+                     3);
+          }
+        }
         if (!out.empty()) {
           std::vector<std::vector<double>> rows;
           for (const auto& h : s.history) rows.push_back({h.t_s, h.error_px});
@@ -763,6 +1260,39 @@ void AgentHost::Impl::runAgent(const std::string& name, std::promise<void>& read
             sim::simCameraSetup(be.nominal_rig, be.perturbation, dbs.robot.stereo->frame),
             sim::simCameraOptions(be.perturbation, base));
       }
+      // The tracker models of the objects that own holes, written once per agent (the
+      // tracker reads .cao files): Find takes a hole's axis from its object's refined pose.
+      std::map<std::string, std::string> tracker_models;
+      const std::filesystem::path model_dir =
+          std::filesystem::temp_directory_path() /
+          ("linework-vision-" + std::to_string(::getpid()) + "-" +
+           std::to_string(reinterpret_cast<std::uintptr_t>(&tracker_models)));
+      const auto trackerModel = [&](const std::string& object) -> const std::string& {
+        auto it = tracker_models.find(object);
+        if (it != tracker_models.end()) return it->second;
+        std::filesystem::create_directories(model_dir);
+        const std::string path = (model_dir / (object + ".cao")).string();
+        models::writeCao(path, vision::assemblyTrackerModel(dbs.env, object));
+        return tracker_models.emplace(object, path).first->second;
+      };
+      struct RemoveModels {
+        std::filesystem::path dir;
+        ~RemoveModels() {
+          std::error_code ec;
+          std::filesystem::remove_all(dir, ec);
+        }
+      } remove_models{model_dir};
+      // --record: one dataset frame per stereo frame Find grabbed (system.hpp, "Recording").
+      const auto recordFrame = [&](const models::StereoFrame& frame, const std::string& hole,
+                                   const vision::FindResult& result) {
+        if (!recorder) return;
+        Eigen::Isometry3d T_world_left_true;
+        {
+          std::lock_guard<std::mutex> lock(be.mutex);
+          T_world_left_true = camera->trueWorldPoseLeft();
+        }
+        recordFindFrame(frame, hole, result, T_world_left_true, dbs.robot);
+      };
       reg.bind("Find", [&](const tasks::CommandLine& line, const tasks::CancelToken&) {
         if (line.word("kind") != "Hole")
           return failure("Find/" + line.word("kind") +
@@ -783,10 +1313,23 @@ void AgentHost::Impl::runAgent(const std::string& name, std::promise<void>& read
             kin.fkWorld(dbs.robot.state, dbs.robot.stereo->frame);
         const Eigen::Isometry3d T_world_hole_true = be.truePose(hole);
         vision::FindResult result;
+        std::string object_report;
         if (line.word("mode") == "Auto") {
-          // Stereo only: the hole's axis is the Environment DB's (no tracked object pose).
-          result = vision::findHole(be.nominal_rig, frame.left, frame.right, dbs.env, hole,
-                                    T_world_left);
+          // The object that owns the hole (the crossarm) is measured first on the same
+          // frame (pose_refinement.hpp), from its Environment DB pose; Find then takes the
+          // hole's axis from it. Refused, Find keeps the Environment DB's axis.
+          const models::Object* owner = nullptr;
+          std::optional<vision::WorldPoseRefinementResult> object;
+          if (dbs.env.findFeature(hole, &owner) && owner) {
+            static const vision::PoseRefinementOptions refinement;
+            object = vision::refineObjectPoseInWorld(be.nominal_rig, frame,
+                                                     trackerModel(owner->name), T_world_left,
+                                                     dbs.env.worldPose(owner->name), refinement);
+            object_report = owner->name + " " + object->summary.report();
+          }
+          result =
+              vision::findHole(be.nominal_rig, frame.left, frame.right, dbs.env, hole, T_world_left,
+                               {}, object && object->ok() ? &object->pose : nullptr);
         } else {
           // The simulated operator clicks the hole centre he sees, to the nearest pixel.
           const Eigen::Vector3d c_left =
@@ -798,7 +1341,10 @@ void AgentHost::Impl::runAgent(const std::string& name, std::promise<void>& read
               vision::findHoleManual(be.nominal_rig, pl->array().round().matrix(),
                                      pr->array().round().matrix(), dbs.env, hole, T_world_left);
         }
-        if (!result.ok()) return failure("Find " + hole + ": " + result.summary.message);
+        recordFrame(frame, hole, result);
+        if (!result.ok())
+          return failure("Find " + hole + ": " + result.summary.message +
+                         (object_report.empty() ? "" : "; " + object_report));
         const double error_mm =
             1e3 * (result.centre_world.p_m - T_world_hole_true.translation()).norm();
         const Eigen::Vector3d db_before = dbs.env.worldPose(hole).translation();
@@ -813,7 +1359,9 @@ void AgentHost::Impl::runAgent(const std::string& name, std::promise<void>& read
           writeFindPictures(out, frame.left, be.nominal_rig.left, result,
                             feat ? feat->diameter_m : 0.018);
         }
-        CommandResult r = CommandResult::success(oneLine(result.summary.report() + "; " + what));
+        CommandResult r = CommandResult::success(
+            oneLine(result.summary.report() + "; " +
+                    (object_report.empty() ? "" : object_report + "; ") + what));
         const Eigen::Vector3d sd = result.centre_world.covariance_m2.diagonal().cwiseSqrt();
         addValue(r, "mode", line.word("mode"));
         addValue(r, "true_axis_error_deg",
@@ -953,6 +1501,7 @@ AgentHost::AgentHost(const SystemConfig& config, const std::vector<std::string>&
     if (!config.out_dir.empty()) {
       std::filesystem::create_directories(config.out_dir);
     }
+    if (!config.record.dir.empty()) im.openRecording();
   }
   if (host_broker) {
     agents::Broker::Options bo;
@@ -983,6 +1532,12 @@ void AgentHost::stop() {
   for (auto& t : impl_->threads)
     if (t.joinable()) t.join();
   impl_->threads.clear();
+  impl_->closeRecording();
+}
+
+RecordingInfo AgentHost::recording() const {
+  std::lock_guard<std::mutex> lock(impl_->record_mutex);
+  return impl_->recording;
 }
 
 std::shared_ptr<agents::BusContext> AgentHost::context() const { return impl_->context; }

@@ -3,6 +3,7 @@
 #include <cmath>
 #include <filesystem>
 #include <fstream>
+#include <limits>
 #include <map>
 #include <nlohmann/json.hpp>
 
@@ -103,7 +104,65 @@ std::map<std::string, double> figures(const tasks::TaskReport& r) {
   return f;
 }
 
+double resultValue(const tasks::CommandRecord& c, const std::string& key) {
+  for (const auto& [k, v] : c.values) {
+    if (k != key) continue;
+    char* end = nullptr;
+    const double d = std::strtod(v.c_str(), &end);
+    return !v.empty() && end && *end == '\0' ? d : std::numeric_limits<double>::quiet_NaN();
+  }
+  return std::numeric_limits<double>::quiet_NaN();
+}
+
 }  // namespace
+
+std::string truthCheck(const tasks::TaskReport& report) {
+  if (report.status != tasks::TaskStatus::Succeeded) return "";
+  for (const auto& c : report.records) {
+    if (c.command != "MoveFC" || c.status != tasks::CommandStatus::Succeeded) continue;
+    const double true_mm = resultValue(c, "true_depth_mm");
+    const double model_mm = resultValue(c, "model_depth_mm");
+    if (!std::isfinite(true_mm) || !std::isfinite(model_mm)) continue;
+    if (true_mm < 0.5 * model_mm)
+      return c.where.str() + ": MoveFC reported " + detail::fixed(model_mm, 2) +
+             " mm in, but the bolt's tip is truly " + detail::fixed(true_mm, 2) +
+             " mm past the true entry (less than half): not inserted";
+  }
+  return "";
+}
+
+void checkRecordDir(const std::string& dir, int trials) {
+  if (dir.empty()) return;
+  const std::string where = "--record " + dir + ": ";
+  if (trials > 0) {
+    throw std::invalid_argument(
+        "--record cannot be combined with --trials (a recording is one run: record a trial "
+        "with --seed)");
+  }
+  const fs::path p(dir);
+  std::error_code ec;
+  if (fs::exists(p, ec) && !fs::is_directory(p, ec))
+    throw std::invalid_argument(where + "is a file, not a folder");
+  if (fs::exists(p / "dataset.yaml", ec)) {
+    throw std::invalid_argument(where + "already holds a dataset (" +
+                                (p / "dataset.yaml").string() + "); record into a new folder");
+  }
+  if (fs::exists(p / "frames.csv", ec)) {
+    throw std::invalid_argument(where + "holds an unfinished recording (" +
+                                (p / "frames.csv").string() +
+                                " without dataset.yaml); record into a new folder");
+  }
+  fs::create_directories(p, ec);
+  if (ec) throw std::invalid_argument(where + "cannot create the folder: " + ec.message());
+  const fs::path probe = p / ".linework-write-test";
+  {
+    std::ofstream out(probe);
+    out << "x";
+    out.flush();
+    if (!out) throw std::invalid_argument(where + "cannot write into the folder");
+  }
+  fs::remove(probe, ec);
+}
 
 tasks::CommandTable checkSheet(const SystemConfig& config, const std::string& sheet) {
   const tasks::CommandRegistry registry = makeRegistry(config.plugins);
@@ -129,7 +188,11 @@ RunOutcome runTask(const RunOptions& options, std::ostream* progress) {
   }
   if (!options.config.perturbation_file.empty())
     (void)sim::PerturbationSpec::load(options.config.perturbation_file);
+  checkRecordDir(options.record_dir, options.trials);
   const std::string task = taskName(options.sheet);
+  std::string first_find;
+  for (const auto& c : table.commands)
+    if (c.command == "Find" && first_find.empty()) first_find = c.word("target");
   const std::string dir = options.config.out_dir;
   fs::create_directories(dir);
   for (const char* stale : {"movevf.dat", "movefc.dat", "plot_movevf.png", "plot_movefc.png",
@@ -146,6 +209,14 @@ RunOutcome runTask(const RunOptions& options, std::ostream* progress) {
     if (cfg.task_db.empty()) cfg.task_db = ".";
     cfg.endpoints = agents::BusEndpoints{};  // one process: inproc
     cfg.out_dir = i == 0 ? dir : "";
+    if (!options.record_dir.empty()) {
+      cfg.record.dir = options.record_dir;
+      cfg.record.object = first_find;
+      cfg.record.description = "linework run " + options.sheet + " (seed " +
+                               std::to_string(cfg.seed) + ", perturbation " +
+                               (cfg.perturbation_file.empty() ? "none" : cfg.perturbation_file) +
+                               ")";
+    }
     TrialOutcome t;
     t.seed = cfg.seed;
     {
@@ -164,15 +235,19 @@ RunOutcome runTask(const RunOptions& options, std::ostream* progress) {
       fs::create_directories(fs::path(t.perturbation_file).parent_path());
       std::ofstream(t.perturbation_file) << truth.perturbation_yaml;
       host.stop();
+      if (i == 0) outcome.recording = host.recording();
     }
-    const bool ok = t.report.status == tasks::TaskStatus::Succeeded;
+    t.truth_failure = truthCheck(t.report);
+    const bool ok = t.succeeded();
     successes += ok;
     if (progress) {
       *progress << (options.trials
                         ? "trial " + std::to_string(i) + " seed " + std::to_string(t.seed) + ": "
                         : "")
-                << (ok ? "succeeded" : "FAILED: " + t.report.message) << " ("
-                << detail::fixed(t.report.duration_s, 1) << " s)\n";
+                << (ok ? "succeeded"
+                       : "FAILED: " + (t.truth_failure.empty() ? t.report.message
+                                                               : "truth: " + t.truth_failure))
+                << " (" << detail::fixed(t.report.duration_s, 1) << " s)\n";
       if (options.trials == 0) *progress << t.report.summary();
       progress->flush();
     }
@@ -218,6 +293,8 @@ std::string reportJson(const RunOptions& options, const RunOutcome& outcome) {
   j["success"] = outcome.success;
   j["status"] = tasks::toString(first.status);
   j["message"] = first.message;
+  if (!outcome.trials.front().truth_failure.empty())
+    j["truth_failure"] = outcome.trials.front().truth_failure;
   j["duration_s"] = first.duration_s;
   j["perturbation"] = outcome.trials.front().perturbation_file;
   j["commands"] = commandsJson(first);
@@ -230,8 +307,9 @@ std::string reportJson(const RunOptions& options, const RunOutcome& outcome) {
     for (const auto& tr : outcome.trials) {
       nlohmann::json r;
       r["seed"] = tr.seed;
-      r["success"] = tr.report.status == tasks::TaskStatus::Succeeded;
+      r["success"] = tr.succeeded();
       r["message"] = tr.report.message;
+      if (!tr.truth_failure.empty()) r["truth_failure"] = tr.truth_failure;
       r["perturbation"] = tr.perturbation_file;
       const auto f = figures(tr.report);
       r["figures"] = f;
@@ -247,6 +325,15 @@ std::string reportJson(const RunOptions& options, const RunOutcome& outcome) {
   }
   nlohmann::json pics = nlohmann::json::array();
   if (!outcome.strip_file.empty()) pics.push_back(outcome.strip_file);
+  if (!outcome.recording.dir.empty()) {
+    const RecordingInfo& rec = outcome.recording;
+    j["record"] = {{"dir", rec.dir},
+                   {"frames", rec.frames},
+                   {"rejected", rec.rejected},
+                   {"movevf_samples", rec.movevf_samples},
+                   {"ok", rec.ok},
+                   {"error", rec.error}};
+  }
   j["strip"] = outcome.strip_file;
   j["plots"] = outcome.plots;
   return j.dump(2) + "\n";

@@ -10,6 +10,7 @@
 #include <nlohmann/json.hpp>
 #include <thread>
 
+#include <linework/agents/message.hpp>
 #include <linework/system/run.hpp>
 
 #include "support/cli.hpp"
@@ -59,7 +60,7 @@ struct AgentProcess {
   ~AgentProcess() { kill(SIGTERM); }
 };
 
-std::string config(const std::filesystem::path& dir, int port, bool realtime) {
+std::string config(const std::filesystem::path& dir, int port, bool realtime, int misses = 3) {
   const std::string path = (dir / "system.yaml").string();
   writeText(path,
             "format: linework-system\nversion: 1\n"
@@ -68,7 +69,8 @@ std::string config(const std::filesystem::path& dir, int port, bool realtime) {
                 "\n"
                 "bus: {transport: tcp, host: 127.0.0.1, first_port: " +
                 std::to_string(port) +
-                ", heartbeat_period_s: 0.1, heartbeat_misses: 3}\n"
+                ", heartbeat_period_s: 0.25, heartbeat_misses: " + std::to_string(misses) +
+                "}\n"
                 "simulation: {perturbation: sim/perturbations/default.yaml, seed: 1, realtime: " +
                 (realtime ? "true" : "false") +
                 "}\n"
@@ -119,16 +121,36 @@ TEST(RunCli, ASheetNotNamedAsATaskIsRefused) {
                           sheet + ": 1 error; nothing was run\n");
 }
 
-TEST(RunCli, RunWritesTheReportAndExitsZero) {
+// The run writes its report and pictures; with --record also a dataset that `linework
+// eval` reads, whose Find point error is report.json's Find error_mm (the same |found - true|
+// in the world, rounded there to 1 um).
+TEST(RunCli, RunWritesTheReportAndTheRecordingAndExitsZero) {
   const auto dir = testTempDir();
   const std::string sheet = (dir / "TaskOrder_FindMoveP.txt").string();
   writeText(sheet, kFindMoveP);
-  const auto r = runLinework("run " + sheet + " --perturb none --out " + (dir / "out").string());
+  const std::string rec = (dir / "rec").string();
+  const auto r = runLinework("run " + sheet + " --perturb none --out " + (dir / "out").string() +
+                             " --record " + rec);
   ASSERT_EQ(r.status, 0) << r.output;
   const auto j = nlohmann::json::parse(readText(dir / "out" / "report.json"));
   EXPECT_TRUE(j["success"].get<bool>());
   EXPECT_EQ(j["commands"][1]["command"], "MoveP");
   EXPECT_TRUE(std::filesystem::exists(dir / "out" / "fig9_strip.png"));
+
+  EXPECT_NE(r.output.find("recording: " + rec +
+                          " (1 frame, 0 MoveVF samples in movevf/points.csv)\n"
+                          "evaluate: linework eval " +
+                          rec + " --estimates " + rec + "/estimates --out " + rec + "/eval\n"),
+            std::string::npos)
+      << r.output;
+  const auto ev = runLinework("eval " + rec + " --estimates " + rec + "/estimates --out " +
+                              (dir / "eval").string() + " --no-plots");
+  ASSERT_EQ(ev.status, 0) << ev.output;
+  const auto eval = nlohmann::json::parse(readText(dir / "eval" / "report.json"));
+  const double find_mm = j["commands"][0]["results"]["error_mm"].get<double>();
+  EXPECT_EQ(eval["points"]["ok"], 1);
+  EXPECT_NEAR(eval["points"]["error_mm"]["mean"].get<double>(), find_mm, 5e-4);
+  EXPECT_EQ(j["record"]["frames"], 1);
 }
 
 // The same task with the agents in two processes on loopback TCP gives the same result as
@@ -167,14 +189,17 @@ TEST(AgentProcesses, SameResultAsOneProcess) {
   EXPECT_NE(mmi.output.find("  1  FindMoveP\n"), std::string::npos) << mmi.output;
   EXPECT_NE(mmi.output.find("mmi: no choice on stdin"), std::string::npos) << mmi.output;
   // Choosing task 1 sends its TaskInstruction; the arm is already 2 cm before the hole, so
-  // Find sees it from there and MoveP has (almost) nothing left to do.
-  writeText(dir / "choice.txt", "1\n");
+  // Find sees it from there and MoveP has (almost) nothing left to do. The next line, '?',
+  // asks the TaskPlanner for its state while the task runs (Idle, Running: it depends on
+  // when the TaskInstruction arrives, so only the reply's start is checked).
+  writeText(dir / "choice.txt", "1\n?\n");
   const auto chosen = runLinework("mmi --config " + cfg + " < " + (dir / "choice.txt").string());
   EXPECT_EQ(chosen.status, 0) << chosen.output;
   EXPECT_NE(chosen.output.find("sending Man-machineInterface/TaskInstruction/FindMoveP\n"),
             std::string::npos)
       << chosen.output;
   EXPECT_NE(chosen.output.find("FindMoveP: succeeded"), std::string::npos) << chosen.output;
+  EXPECT_NE(chosen.output.find("\nTaskPlanner/Status/status/"), std::string::npos) << chosen.output;
 }
 
 // Killing the hardware process (ArmController and the simulated arm) in the middle of a
@@ -215,4 +240,77 @@ TEST(AgentProcesses, LosingTheArmControllerStopsTheTaskNamingIt) {
       << sent.output;
   EXPECT_NE(sent.output.find("2 Wait"), std::string::npos) << sent.output;
   EXPECT_NE(sent.output.find("skipped"), std::string::npos) << sent.output;
+}
+
+// ---------------------------------------------------------------------------------------
+// `linework run --record` and task control with `linework send`.
+
+// (The other refusals, a file, a folder that cannot be made, an unfinished recording:
+// system_test, SystemRecord.)
+TEST(RunCli, BadRecordFoldersAreRefusedBeforeAnythingRuns) {
+  const auto dir = testTempDir();
+  const std::string sheet = (dir / "TaskOrder_FindMoveP.txt").string();
+  writeText(sheet, kFindMoveP);
+  const std::string run = "run " + sheet + " --out " + (dir / "out").string();
+  // Already a dataset.
+  const std::string ds = (dir / "ds").string();
+  writeText(dir / "ds" / "dataset.yaml", "format: linework-dataset\n");
+  auto r = runLinework(run + " --record " + ds);
+  EXPECT_EQ(r.status, 2) << r.output;
+  EXPECT_EQ(r.output, "linework: --record " + ds + ": already holds a dataset (" + ds +
+                          "/dataset.yaml); record into a new folder\n");
+  // With trials.
+  r = runLinework(run + " --trials 2 --record " + (dir / "rec").string());
+  EXPECT_EQ(r.status, 2) << r.output;
+  EXPECT_EQ(r.output,
+            "linework: --record cannot be combined with --trials (a recording is one run: record "
+            "a trial with --seed)\n");
+  EXPECT_FALSE(std::filesystem::exists(dir / "out"));
+  EXPECT_FALSE(std::filesystem::exists(dir / "rec"));
+}
+
+// Scripts control a running task with `linework send`: Pause while idle makes the next
+// task start paused, Status says where it stands, Step runs exactly one command, Resume
+// runs the rest. The control messages are sent while the TaskInstruction's own `send`
+// still waits, holding the name Man-machineInterface on the bus.
+TEST(AgentProcesses, PauseStepResumeWithSend) {
+  const auto dir = testTempDir();
+  writeText(dir / "db" / "TaskOrder_Waits.txt", "Wait/100\nWait/100\nWait/100\n");
+  const std::string sheet = (dir / "db" / "TaskOrder_Waits.txt").string();
+  // Loss after 3 s without heartbeats: the `linework send` processes started while the
+  // task runs load the machine (each loads every library), and loss is not tested here.
+  const std::string cfg = config(dir, testPort(2), false, 30);
+  AgentProcess planner("TaskPlanner", cfg, (dir / "planner.log").string());
+  ASSERT_TRUE(planner.waitRunning()) << readText(dir / "planner.log");
+  const auto send = [&](const std::string& command) {
+    return runLinework("send 'Man-machineInterface/" + command + "' --config " + cfg);
+  };
+  const auto reply = [&](const std::string& command, const std::vector<std::string>& fields) {
+    return linework::agents::formatMessage({"TaskPlanner", command, fields}) + "\n";
+  };
+  const auto paused = [&](const std::string& command, const std::string& what, int index) {
+    return reply(command, {what, "Paused", "task=Waits", "index=" + std::to_string(index),
+                           "commands=3", "name=Wait", "line=" + std::to_string(index),
+                           "where=" + sheet + ":" + std::to_string(index) + ":1"});
+  };
+  auto r = send("Pause");
+  EXPECT_EQ(r.status, 0) << r.output;
+  EXPECT_EQ(r.output, reply("Pause", {"armed: the next task starts paused", "Idle"}));
+  linework::testing::CliResult task;
+  std::thread sender([&] { task = send("TaskInstruction/Waits"); });
+  std::string status;
+  for (int i = 0; i < 200 && status != paused("Status", "status", 1); ++i)
+    status = send("Status").output;
+  EXPECT_EQ(status, paused("Status", "status", 1));
+  r = send("Step");
+  EXPECT_EQ(r.status, 0) << r.output;
+  EXPECT_EQ(r.output.rfind("TaskPlanner/Step/stepping/", 0), 0u) << r.output;
+  for (int i = 0; i < 200 && status != paused("Status", "status", 2); ++i)
+    status = send("Status").output;
+  EXPECT_EQ(status, paused("Status", "status", 2));  // exactly one ran
+  r = send("Resume");
+  EXPECT_EQ(r.status, 0) << r.output;
+  sender.join();
+  EXPECT_EQ(task.status, 0) << task.output;
+  EXPECT_NE(task.output.find("Waits: succeeded (3 commands"), std::string::npos) << task.output;
 }

@@ -320,12 +320,13 @@ TEST(DefaultRobot, FkMatchesIndependentComposition) {
     EXPECT_LT(poseError(kin.fk(q, "ft_frame"), T_base_flange * Eigen::Translation3d(0, 0, 0.0333)),
               1e-12);
   }
-  // The shipped ready pose in numbers: bolt along +x, tip 932 mm ahead and 602 mm above
-  // the base, 68 mm short of the scene's hole entry at (1.0, 0, 0.6).
+  // The shipped ready pose in numbers: bolt along +x, tip 928 mm ahead and 557 mm above
+  // the base, 71.5 mm short of and 42.6 mm below the scene's hole entry at (1.0, 0, 0.6)
+  // (out of the stereo pair's line of sight to the hole, robot.yaml).
   const Eigen::Isometry3d T_base_tip = kin.fk(configs[0], "bolt_tip");
-  EXPECT_NEAR(T_base_tip.translation().x(), 0.9316, 1e-4);
+  EXPECT_NEAR(T_base_tip.translation().x(), 0.9285, 1e-4);
   EXPECT_NEAR(T_base_tip.translation().y(), 0.0, 1e-12);
-  EXPECT_NEAR(T_base_tip.translation().z(), 0.6016, 1e-4);
+  EXPECT_NEAR(T_base_tip.translation().z(), 0.5574, 1e-4);
   EXPECT_LT((T_base_tip.linear().col(2) - Eigen::Vector3d(1, 0, 0)).norm(), 1e-12);
 }
 
@@ -868,8 +869,8 @@ TEST(Describe, SummarisesTheDefaultRobot) {
         "holds bolt 'M16x60 hex bolt (ISO 4017), 45 deg chamfered tip': shank 16 mm, length 60 mm, "
         "chamfer 1.5 mm",
         "  stereo: left camera frame 'stereo_left' on stereo_bar", "calibration stereo.yaml",
-        "  joint_5       -75 deg", "  boom_lift     7700 mm",
-        "  T_world_tool xyz [866.6, 0, 601.6] mm, rpy [0, 90, 0] deg",
+        "  joint_5       -80 deg", "  boom_lift     7700 mm",
+        "  T_world_tool xyz [863.5, 0, 557.4] mm, rpy [0, 90, 0] deg",
         "  T_world_base xyz [0, 0, 0] mm, rpy [0, 0, 0] deg"}) {
     EXPECT_NE(text.find(expected), std::string::npos) << "missing: " << expected << "\n" << text;
   }

@@ -187,7 +187,7 @@ TEST(ArmController, PathNotStartingAtThePresentPositionOrMalformedIsRefused) {
   std::string why;
   EXPECT_FALSE(c.load(quintic(qa, qa, 1.0, 0.01), &why));
   EXPECT_THAT(why, HasSubstr("the path starts 5.000 deg away from the present position of "
-                             "joint_2 (15.000 deg measured, 20.000 deg at the start)"));
+                             "joint_2 (20.000 deg measured, 25.000 deg at the start)"));
   servo::JointPath bad = quintic(q0(), q0(), 1.0, 0.01);
   bad.period_s = 0;
   EXPECT_FALSE(c.load(bad, &why));

@@ -28,7 +28,9 @@ vf::Scenario scenario(const std::string& spec) {
 /// The acceptance request (also the bench's): constant gain 1/s, 0.2 s feature filter,
 /// tolerance 0.015 px on the controllable error for 10 frames (sideways 1 px = Z / f =
 /// 1.56 / 554 = 2.8 mm, and a lateral shift d of both points gives an RMS over the 8
-/// coordinates of about d / (2.8 mm * sqrt 2): 0.015 px ~ 0.06 mm; depth is 6x coarser).
+/// coordinates of about d / (2.8 mm * sqrt 2): 0.015 px ~ 0.06 mm; depth is 6x coarser),
+/// then the default settle phase (hand-over at 0.1 px, averaged until the standard error
+/// of the controllable error is 0.004 px).
 servo::MoveVFRequest acceptanceRequest() {
   servo::MoveVFRequest r;
   r.gain = {servo::GainLaw::kConstant, 1.0, 0.0, 0.0};
@@ -91,15 +93,19 @@ TEST(MoveVFSim, PerturbedRobotMountAndCalibrationAreCorrectedExactly) {
 
 // The same with image noise (0.1 px per bolt coordinate and frame, 0.01 px on the hole
 // centre, 0.119 deg per axis of hole orientation error; see tune_vf_scenario.hpp): the end
-// point is then noise-limited. Bound: the hole's 0.014 px disparity noise is 0.2 mm of
-// depth, 0.13 mm sideways (sin 40 deg), the bolt's loop-averaged noise adds about as much;
-// 3 sigma of their sum is ~0.6 mm; the angle: 0.119 deg per axis of orientation error plus
-// ~0.2 mm over 50 mm (0.23 deg), 3 sigma ~1 deg. Asserted: within 0.8 mm and 1.2 deg, and
-// at least 20 times closer to the axis than MoveP left it. (The 0.3 mm in 99 % is
-// NOT met at this noise: see bench/servo_move_vf_bench.cpp.)
+// point is then noise-limited. Bound, from the noise and the settle phase's averaging:
+// the hole's 0.014 px of disparity noise is 0.2 mm of depth, 0.13 mm off the axis
+// (sin 40 deg); the bolt's ~2 mm of depth per frame averaged over the settle phase's
+// >= 400 frames (SE 0.004 px of a ~0.085 px per-frame error) is <= 0.1 mm, 0.065 mm off
+// the axis; 3 sigma of their sum is 0.45 mm -> 0.5 mm. The angle: 0.119 deg per axis of
+// orientation error, the hole's 0.2 mm of depth over the 7 cm of its measured axis
+// (0.1 deg), the bolt's relative tip-tail depth 0.14 mm * sin 40 over 50 mm (0.1 deg):
+// 0.18 deg per axis, 3 sigma of its 2-D length ~0.6 deg -> 0.7 deg. And at least 20
+// times closer to the axis than MoveP left it.
 TEST(MoveVFSim, WithImageNoiseTheEndPointIsNoiseLimited) {
   const vf::Scenario sc = scenario("movevf");
   servo::MoveVFRequest r = acceptanceRequest();
+  r.timeout_s = 30.0;
   const int n = lt::trials(3);
   const std::uint64_t seed0 = lt::seed(11);
   for (int i = 0; i < n; ++i) {
@@ -109,13 +115,63 @@ TEST(MoveVFSim, WithImageNoiseTheEndPointIsNoiseLimited) {
                 static_cast<unsigned long long>(t.seed), t.movep_axis_error_m * 1e3,
                 t.movep_angle_rad / kDeg, t.axis_error_m * 1e3, t.angle_rad / kDeg,
                 t.vf.report().c_str());
-    EXPECT_TRUE(t.vf.status == servo::MoveVFStatus::kAligned ||
-                t.vf.status == servo::MoveVFStatus::kTimeout)
-        << t.vf.report();
-    EXPECT_LT(t.axis_error_m, 0.8e-3) << "seed " << t.seed << lt::replay();
-    EXPECT_LT(t.angle_rad, 1.2 * kDeg) << "seed " << t.seed << lt::replay();
+    EXPECT_EQ(t.vf.status, servo::MoveVFStatus::kAligned) << t.vf.report() << lt::replay();
+    EXPECT_LE(t.vf.final_standard_error_px, r.settle_error_px) << t.vf.report();
+    EXPECT_LT(t.axis_error_m, 0.5e-3) << "seed " << t.seed << lt::replay();
+    EXPECT_LT(t.angle_rad, 0.7 * kDeg) << "seed " << t.seed << lt::replay();
     EXPECT_LT(t.axis_error_m * 20, t.movep_axis_error_m) << "seed " << t.seed << lt::replay();
   }
+}
+
+// The settle phase alone: bolt noise 0.1 px, the hole exact (no position or orientation
+// error), so the end point's error is the bolt's averaged noise. Per frame the tip's depth
+// noise is 15 mm/px * 0.14 px = 2.1 mm, 1.35 mm off the axis (sin 40 deg); the settle
+// phase averages >= 400 frames (asserted: SE 0.004 px of a ~0.085 px per-frame error),
+// so sigma <= 0.07 mm off the axis and, for the 50 mm tip-tail direction, 1.35 mm * sqrt 2
+// / sqrt 400 / 50 mm = 0.11 deg per axis: 4 sigma, 0.28 mm and 0.45 deg (of a 2-D angle).
+// Without the settle phase (settle_error_px = 0) the same trials stop at the servo's test.
+TEST(MoveVFSim, TheSettlePhaseAveragesTheBoltNoise) {
+  vf::Scenario sc = scenario("movevf");
+  sc.hole_sigma_px = 0.0;
+  sc.hole_rotation_sigma_rad = 0.0;
+  const servo::MoveVFRequest r = acceptanceRequest();
+  const int n = lt::trials(3);
+  const std::uint64_t seed0 = lt::seed(21);
+  for (int i = 0; i < n; ++i) {
+    const vf::Trial t = vf::runTrial(sc, seed0 + i, r);
+    ASSERT_TRUE(t.setup_ok) << t.message << lt::replay();
+    std::printf(
+        "[ figure   ] seed %llu: %.4f mm %.4f deg, settle from %.2f s, %d frames, %d "
+        "corrections; %s\n",
+        static_cast<unsigned long long>(t.seed), t.axis_error_m * 1e3, t.angle_rad / kDeg,
+        t.vf.settle_start_s, t.vf.settle_frames, t.vf.settle_corrections, t.vf.report().c_str());
+    ASSERT_EQ(t.vf.status, servo::MoveVFStatus::kAligned) << t.vf.report() << lt::replay();
+    EXPECT_GE(t.vf.settle_start_s, 0.0);
+    EXPECT_GE(t.vf.settle_frames, 400) << "SE 0.004 px of ~0.085 px per frame";
+    EXPECT_LE(t.vf.final_standard_error_px, r.settle_error_px);
+    EXPECT_LT(t.vf.final_controllable_error_px, r.tolerance_px);
+    EXPECT_LT(t.axis_error_m, 0.28e-3) << "seed " << t.seed << lt::replay();
+    EXPECT_LT(t.angle_rad, 0.45 * kDeg) << "seed " << t.seed << lt::replay();
+    // The settle decisions are in the history, with their standard errors.
+    int decisions = 0;
+    for (const servo::MoveVFSample& h : t.vf.history) decisions += h.settling;
+    EXPECT_GE(decisions, t.vf.settle_frames / r.settle_batch_frames);
+  }
+}
+
+// Lost features in the settle phase stop the arm too: the bolt disappears at 10 s (the
+// hand-over comes after ~5 s, asserted; the settle phase lasts ~11 s).
+TEST(MoveVFSim, LostFeaturesInTheSettlePhaseStopTheArm) {
+  vf::Scenario sc = scenario("movevf");
+  sc.hide_from_frame = 400;
+  const servo::MoveVFRequest r = acceptanceRequest();
+  const vf::Trial t = vf::runTrial(sc, 4, r);
+  ASSERT_TRUE(t.setup_ok) << t.message;
+  EXPECT_EQ(t.vf.status, servo::MoveVFStatus::kFeaturesLost) << t.vf.report();
+  EXPECT_GE(t.vf.settle_start_s, 0.0) << "the bolt was lost in the settle phase";
+  EXPECT_LT(t.vf.settle_start_s, 400 * sc.frame_period_s);
+  EXPECT_THAT(t.vf.message, ::testing::EndsWith("); arm stopped"));
+  EXPECT_LT(t.stop_drift_m, 0.5e-3) << "held: at most one frame at the speed limit";
 }
 
 // Lost features: the bolt disappears at frame 10; after max_lost_frames frames MoveVF
@@ -181,6 +237,20 @@ TEST(MoveVF, InvalidRequestsAreRefusedBeforeMoving) {
   r.filter_time_constant_s = -0.1;
   EXPECT_EQ(refused(r),
             "MoveVF: invalid request: filter_time_constant_s must be finite and >= 0, got -0.1");
+  r = acceptanceRequest();
+  r.settle_error_px = -0.001;
+  EXPECT_EQ(refused(r),
+            "MoveVF: invalid request: settle_error_px must be finite and >= 0, got -0.001");
+  r = acceptanceRequest();
+  r.settle_start_px = INFINITY;
+  EXPECT_EQ(refused(r),
+            "MoveVF: invalid request: settle_start_px must be finite and >= 0, got inf");
+  r = acceptanceRequest();
+  r.settle_batch_frames = 1;
+  EXPECT_EQ(refused(r), "MoveVF: invalid request: settle_batch_frames must be >= 2, got 1");
+  r = acceptanceRequest();
+  r.settle_wait_frames = -1;
+  EXPECT_EQ(refused(r), "MoveVF: invalid request: settle_wait_frames must be >= 0, got -1");
   r = acceptanceRequest();
   r.approach_m = 5.0;  // the goal would be 5 m in front of the hole: behind the cameras' view
   EXPECT_EQ(refused(r),

@@ -18,6 +18,8 @@
 #include <linework/models/kinematics.hpp>
 #include <linework/models/mesh.hpp>
 #include <linework/models/pose.hpp>
+#include <linework/sim/perturbation.hpp>
+#include <linework/sim/renderer.hpp>
 #include <linework/sim/world.hpp>
 
 #include "../../sim/src/mjcf_builder.hpp"  // the builder's geometry, tested without MuJoCo
@@ -742,6 +744,72 @@ TEST(World, TruePosesEqualTheModels) {
       EXPECT_LT((T_env.translation() - T_sim.translation()).norm(), 1e-12) << n;
       EXPECT_LT(rotationError(T_env, T_sim), 1e-12) << n;
     }
+  }
+}
+
+// The hole the renderer draws (and the collision ring) is the hole of the truth queries,
+// also when the crossarm and the hole are perturbed, as in `linework run`. Find measures
+// the drawn hole, and every true figure of MoveVF / MoveFC uses World::trueWorldPose(hole).
+// A camera on the TRUE hole axis, d = 0.12 m before the entry, looks along the axis
+// (z into the material). Through the 75 mm bore it sees the background in the disc where
+// the exit circle (radius r at d + depth) lies inside the entry circle. Both circles are
+// centred on the drawn bore's axis, so the see-through disc (r f / (d + depth) = 69 px) is
+// centred on the principal point exactly when the drawn bore is on the site's axis. It is
+// taken from the depth image without MSAA, so that depth is sampled at pixel centres.
+// The bore is a regular 32-gon, which is symmetric about the axis, and the pixel set of a
+// centred disc is symmetric, so the expected offset is 0 up to edge pixels: < 0.05 px.
+// Tolerance 0.5 px = 65 um at the exit, 0.023 px at Find's 1.57 m. The drawn bore
+// follows the box axis (Environment::drilledHoles); a site that kept the perturbed hole's
+// 0.4 deg tilt (the bug this catches) is 0.5 mm off at the exit: measured 2.2-4.1 px
+// here for these seeds.
+TEST(World, DrilledHoleIsDrawnOnTheTrueHoleAxisOfAPerturbedWorld) {
+  const std::string hole = "Hole_RoadSide_CrossArm";
+  const sim::PerturbationSpec spec = sim::PerturbationSpec::load("sim/perturbations/default.yaml");
+  for (const std::uint64_t seed : {85ull, 1ull, 7ull}) {
+    const sim::Perturbation p = sim::drawPerturbation(spec, seed, lw6(), scene());
+    const sim::World w =
+        sim::World::build(sim::perturbRobot(lw6(), p), sim::perturbEnvironment(scene(), p));
+    const Eigen::Isometry3d T_world_hole = w.trueWorldPose(hole);
+    const models::Feature* f = scene().findFeature(hole);
+    ASSERT_NE(f, nullptr);
+    const double d_m = 0.12, f_px = 1500.0;
+    const int n = 256;
+    const double c = 0.5 * (n - 1);
+    Eigen::Isometry3d T_world_cam = T_world_hole;
+    T_world_cam.translation() = T_world_hole * Eigen::Vector3d(0, 0, -d_m);
+    sim::RendererOptions ro;
+    ro.max_width_px = ro.max_height_px = n;
+    ro.znear_m = 0.01;
+    // The depth is read where the colour is resolved: without MSAA, at the pixel centre
+    // (with 4x MSAA the depth image is that of sample 0, measured here 0.39 px off).
+    ro.multisamples = 0;
+    ro.zfar_m = 50.0;
+    sim::Renderer renderer(w, ro);
+    models::Image rgb;
+    models::DepthImage depth;
+    ASSERT_EQ(renderer.renderPinhole(w, models::PinholeCamera(n, n, f_px, f_px, c, c), T_world_cam,
+                                     rgb, &depth),
+              sim::RenderStatus::kOk)
+        << renderer.lastError();
+    // See-through pixels: depth beyond the exit face (the crossarm's far side).
+    const double far_m = d_m + f->depth_m + 0.01;
+    Eigen::Vector2d sum = Eigen::Vector2d::Zero();
+    double count = 0;
+    for (int v = 0; v < n; ++v)
+      for (int u = 0; u < n; ++u)
+        if (const float z = depth.depth_m[std::size_t(v) * n + u]; z == 0.0f || z > far_m) {
+          sum += Eigen::Vector2d(u, v);
+          count += 1;
+        }
+    ASSERT_GT(count, 0.0);
+    const Eigen::Vector2d centroid = sum / count;
+    const double r_exit_px = 0.5 * f->diameter_m * f_px / (d_m + f->depth_m);
+    figure("seed " + std::to_string(seed) + ": see-through disc " + sci(count) + " px (expected " +
+           sci(M_PI * r_exit_px * r_exit_px) + "), centroid offset " +
+           sci((centroid - Eigen::Vector2d(c, c)).norm()) + " px (" + sci(centroid.x() - c) + ", " +
+           sci(centroid.y() - c) + ")");
+    EXPECT_NEAR(count, M_PI * r_exit_px * r_exit_px, 0.1 * M_PI * r_exit_px * r_exit_px);
+    EXPECT_LT((centroid - Eigen::Vector2d(c, c)).norm(), 0.5) << "seed " << seed;
   }
 }
 

@@ -3,8 +3,16 @@
 #include <gtest/gtest.h>
 
 #include <nlohmann/json.hpp>
+#include <numbers>
+#include <thread>
 
 #include <linework/agents/agent.hpp>
+#include <linework/datasets/dataset.hpp>
+#include <linework/datasets/estimates.hpp>
+#include <linework/datasets/evaluation.hpp>
+#include <linework/models/environment.hpp>
+#include <linework/models/kinematics.hpp>
+#include <linework/models/robot.hpp>
 #include <linework/system/run.hpp>
 #include <linework/system/system.hpp>
 
@@ -48,8 +56,9 @@ ls::RunOptions options(const std::filesystem::path& dir, const std::string& shee
 
 // With the nominal truth (no perturbation) the only error left is Find's: MoveP lands
 // the model's tip on the hole frame as the Environment DB holds it after Find (the
-// controller settles to micro-radians), so the true tip error equals the Find error of
-// the hole centre (the hole frame keeps its orientation, so the 85 mm lever adds nothing).
+// controller settles to micro-radians), so the true tip error is the Find error of the
+// hole centre plus what Find's axis error (from the refined crossarm pose) turns over the
+// tip's lever, at most the 85 mm from the hole to the TCP: |error - find| <= 85 mm * angle.
 TEST(SystemRun, FindThenMovePOnTheNominalScene) {
   const auto dir = testTempDir();
   const ls::RunOptions o = options(dir, kFindMoveP, "FindMoveP", "");
@@ -70,8 +79,11 @@ TEST(SystemRun, FindThenMovePOnTheNominalScene) {
   // MoveP: model tracking error at micrometres; true tip error = Find's error (values are
   // printed to 1 um, hence the 0.01 mm).
   EXPECT_LT(value(r.records[1], "model_final_error_mm"), 0.01);
-  EXPECT_NEAR(value(r.records[1], "true_tip_error_mm"), find_mm, 0.01);
-  EXPECT_LT(value(r.records[1], "true_tip_error_deg"), 0.01);
+  const double axis_deg = value(r.records[0], "true_axis_error_deg");
+  EXPECT_LT(axis_deg, 0.5);  // pose_refinement.hpp: p95 0.27 deg under the default errors
+  EXPECT_NEAR(value(r.records[1], "true_tip_error_mm"), find_mm,
+              85.0 * axis_deg * std::numbers::pi / 180 + 0.01);
+  EXPECT_NEAR(value(r.records[1], "true_tip_error_deg"), axis_deg, 0.002);  // 3 decimals each
 
   // report.json holds the same.
   const auto j = nlohmann::json::parse(readText(out.report_file));
@@ -237,4 +249,325 @@ TEST(SystemReport, EncodesAndDecodesTheTaskReport) {
   EXPECT_EQ(d.records[0].where.str(), "tasks/sheets/TaskOrder_InsertBolt.txt:20:1");
   EXPECT_EQ(d.records[0].values, a.values);
   EXPECT_EQ(d.records[1].status, lt::CommandStatus::Failed);
+}
+
+// ---------------------------------------------------------------------------------------
+// Recording (`linework run --record`).
+
+namespace {
+
+const char* kHole = "Hole_RoadSide_CrossArm";
+
+// Find then MoveP, recorded, no pictures.
+ls::RunOutcome recordedRun(const std::filesystem::path& dir, const std::string& perturbation) {
+  ls::RunOptions o = options(dir,
+                             "Find/Hole/Hole_RoadSide_CrossArm/Auto\n"
+                             "MoveP/RobotArm/Hole_RoadSide_CrossArm/5/10/100/Position/1/0/0/0/0/1/"
+                             "0/0/0/0/1/-8.5/0/0/0/1/FALSE\n",
+                             "FindMoveP", perturbation);
+  o.config.pictures = false;
+  o.record_dir = (dir / "rec").string();
+  return ls::runTask(o);
+}
+
+}  // namespace
+
+// With the nominal truth the simulation's true poses are the DBs' own: the recorded
+// ground truth of the hole, the camera and the TCP must be them (to float rounding of the
+// physics engine's pose composition, far below 1 nm), and the recorded joints the Robot
+// DB's state. One Find grabs one stereo frame, so the dataset has one frame.
+TEST(SystemRecord, ARecordedRunIsADatasetWithTheSimulationsTruth) {
+  const auto dir = testTempDir();
+  const ls::RunOutcome out = recordedRun(dir, "");
+  ASSERT_TRUE(out.success) << out.trials.at(0).report.message;
+  EXPECT_EQ(out.recording.dir, (dir / "rec").string());
+  EXPECT_EQ(out.recording.frames, 1);
+  EXPECT_EQ(out.recording.rejected, 0);
+  EXPECT_TRUE(out.recording.ok) << out.recording.error;
+
+  const auto ds = linework::datasets::Dataset::open((dir / "rec").string());
+  ASSERT_EQ(ds.size(), 1);
+  EXPECT_EQ(ds.info().created_by, "linework run --record");
+  EXPECT_TRUE(ds.info().has_right);
+  EXPECT_FALSE(ds.calibrationPath().empty());
+  const auto robot = linework::models::loadRobot(ls::SystemConfig{}.robot_file);
+  const auto env = linework::models::Environment::load(ls::SystemConfig{}.scene_file);
+  const linework::models::Kinematics kin(robot);
+  std::vector<std::string> joints = robot.platformJointNames();
+  for (const auto& j : robot.armJointNames()) joints.push_back(j);
+  ASSERT_EQ(ds.info().joint_names, joints);
+  const auto& f = ds.frame(0);
+  for (std::size_t i = 0; i < joints.size(); ++i)
+    EXPECT_DOUBLE_EQ(f.joint_positions[Eigen::Index(i)], robot.state.positions.at(joints[i]));
+  const auto images = ds.loadFrame(0);
+  EXPECT_GT(images.left.width, 0);
+  EXPECT_EQ(images.right.width, images.left.width);
+
+  const auto hole = ds.groundTruthPose(0, kHole);
+  ASSERT_TRUE(hole.has_value());
+  EXPECT_LT((hole->matrix() - env.worldPose(kHole).matrix()).cwiseAbs().maxCoeff(), 1e-9);
+  const auto hole_point = ds.groundTruthPoint(0, kHole);
+  ASSERT_TRUE(hole_point.has_value());
+  EXPECT_LT((*hole_point - env.worldPose(kHole).translation()).norm(), 1e-9);
+  const auto camera = ds.groundTruthPose(0, "stereo_left");
+  ASSERT_TRUE(camera.has_value());
+  EXPECT_LT((camera->matrix() - kin.fkWorld(robot.state, robot.stereo->frame).matrix())
+                .cwiseAbs()
+                .maxCoeff(),
+            1e-9);
+  const auto tcp = ds.groundTruthPose(0, robot.tool.tcp_frame);
+  ASSERT_TRUE(tcp.has_value() && f.T_world_tool.has_value());
+  EXPECT_LT((tcp->matrix() - f.T_world_tool->matrix()).cwiseAbs().maxCoeff(), 1e-9);
+  EXPECT_TRUE(ds.groundTruthPose(0, "CrossArm").has_value());
+
+  const auto j = nlohmann::json::parse(readText(out.report_file));
+  EXPECT_EQ(j["record"]["frames"], 1);
+  EXPECT_EQ(j["record"]["dir"], (dir / "rec").string());
+  EXPECT_EQ(j["record"]["movevf_samples"], 0);  // no MoveVF in this sheet
+}
+
+// Under the default perturbations, evaluating the recorded Find estimate against the
+// recorded truth gives Find's error_mm of report.json: both are |found centre - true
+// centre| in the world; report.json rounds to 1 um, hence 0.5 um.
+TEST(SystemRecord, EvalOfTheRecordingGivesFindsErrorOfTheReport) {
+  const auto dir = testTempDir();
+  const ls::RunOutcome out = recordedRun(dir, "sim/perturbations/default.yaml");
+  ASSERT_TRUE(out.success) << out.trials.at(0).report.message;
+  const auto j = nlohmann::json::parse(readText(out.report_file));
+  const double find_mm = j["commands"][0]["results"]["error_mm"].get<double>();
+  EXPECT_GT(find_mm, 0.1);  // the perturbations make it millimetres, not zero
+
+  namespace ld = linework::datasets;
+  const auto ds = ld::Dataset::open((dir / "rec").string());
+  const ld::Estimates est = ld::readEstimates((dir / "rec" / "estimates").string(), true);
+  EXPECT_EQ(est.info.mode, "recorded");
+  EXPECT_EQ(est.info.object, kHole);
+  const ld::Evaluation ev = ld::evaluate(ds, est);
+  ASSERT_EQ(ev.points.ok, 1);
+  EXPECT_NEAR(ev.points.error_mm.mean, find_mm, 5e-4);
+  // The pose estimate is the found centre with the DB's axis: the same translation error.
+  ASSERT_EQ(ev.poses.ok, 1);
+  EXPECT_EQ(ev.poses.object, kHole);
+  EXPECT_NEAR(ev.poses.translation_mm.mean, find_mm, 5e-4);
+}
+
+TEST(SystemRecord, RecordWithTrialsOrIntoADatasetIsRefusedBeforeAnythingRuns) {
+  const auto dir = testTempDir();
+  ls::RunOptions o = options(dir, "Wait/1\n", "W", "");
+  o.record_dir = (dir / "rec").string();
+  o.trials = 2;
+  try {
+    ls::runTask(o);
+    FAIL() << "no error";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_EQ(std::string(e.what()),
+              "--record cannot be combined with --trials (a recording is one run: record a "
+              "trial with --seed)");
+  }
+  o.trials = 0;
+  writeText(dir / "rec" / "dataset.yaml", "format: linework-dataset\n");
+  try {
+    ls::runTask(o);
+    FAIL() << "no error";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_EQ(std::string(e.what()), "--record " + o.record_dir + ": already holds a dataset (" +
+                                         o.record_dir + "/dataset.yaml); record into a new folder");
+  }
+  // A recording whose writer died: frames.csv without dataset.yaml.
+  o.record_dir = (dir / "dead").string();
+  writeText(dir / "dead" / "frames.csv", "frame,stamp_s,left\n");
+  try {
+    ls::runTask(o);
+    FAIL() << "no error";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_EQ(std::string(e.what()), "--record " + o.record_dir +
+                                         ": holds an unfinished recording (" + o.record_dir +
+                                         "/frames.csv without dataset.yaml); record into a new "
+                                         "folder");
+  }
+  o.record_dir = (dir / "file").string();
+  writeText(dir / "file", "x");
+  try {
+    ls::runTask(o);
+    FAIL() << "no error";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_EQ(std::string(e.what()), "--record " + o.record_dir + ": is a file, not a folder");
+  }
+  // Not writable: a folder under a regular file cannot be made.
+  o.record_dir = (dir / "file" / "rec").string();
+  try {
+    ls::runTask(o);
+    FAIL() << "no error";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_EQ(std::string(e.what()),
+              "--record " + o.record_dir + ": cannot create the folder: Not a directory");
+  }
+  EXPECT_FALSE(std::filesystem::exists(dir / "out" / "report.json"));
+}
+
+// ---------------------------------------------------------------------------------------
+// Task control over the bus: Pause, Step, Resume, Abort, Status.
+
+namespace {
+
+// A TaskInstruction sent from a thread of its own (a link belongs to one thread).
+struct TaskThread {
+  lt::TaskReport report;
+  std::thread thread;
+  TaskThread(ls::AgentHost& host, const std::string& task) {
+    thread = std::thread([this, &host, task] {
+      la::AgentLink mmi(host.context(), "Man-machineInterface", host.endpoints());
+      report = ls::sendTaskInstruction(mmi, task, std::chrono::seconds(120));
+    });
+  }
+  ~TaskThread() {
+    if (thread.joinable()) thread.join();
+  }
+};
+
+std::vector<std::string> control(la::AgentLink& op, const std::string& command) {
+  const la::RequestResult r =
+      op.request("TaskPlanner", la::Message{op.name(), command, {}}, std::chrono::seconds(10));
+  EXPECT_EQ(r.status, la::RequestStatus::kOk) << r.reason;
+  return r.result.fields;
+}
+
+// Status until its state is `state` (at most 60 s; the states change within seconds).
+std::vector<std::string> waitState(la::AgentLink& op, const std::string& state) {
+  std::vector<std::string> f;
+  for (int i = 0; i < 3000; ++i) {
+    f = control(op, "Status");
+    if (f.size() > 1 && f[1] == state) return f;
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  }
+  ADD_FAILURE() << "state " << state << " not reached";
+  return f;
+}
+
+std::vector<std::string> at(const std::string& what, const std::string& state,
+                            const std::string& sheet, int index, const std::string& name,
+                            int commands) {
+  return {what,
+          state,
+          "task=" + std::filesystem::path(sheet).stem().string().substr(10),
+          "index=" + std::to_string(index),
+          "commands=" + std::to_string(commands),
+          "name=" + name,
+          "line=" + std::to_string(index),
+          "where=" + sheet + ":" + std::to_string(index) + ":1"};
+}
+
+}  // namespace
+
+// Pause during the first command (a 1.5 s Wait: the Pause, a local message, arrives within
+// milliseconds) lets it finish and holds the second: Paused at line 2. Step runs exactly
+// that one (Find) and pauses again at line 3; while paused nothing runs (the ArmController,
+// which MoveP would drive, handles nothing more). Resume completes the task.
+TEST(SystemControl, PauseHoldsTheNextCommandStepRunsOneResumeCompletes) {
+  const auto dir = testTempDir();
+  const std::string sheet = (dir / "TaskOrder_PauseMe.txt").string();
+  writeText(sheet,
+            "Wait/1500\n"
+            "Find/Hole/Hole_RoadSide_CrossArm/Auto\n"
+            "MoveP/RobotArm/Hole_RoadSide_CrossArm/5/10/100/Position/1/0/0/0/0/1/0/0/0/0/1/-8.5/0/"
+            "0/0/1/FALSE\n");
+  ls::SystemConfig c;
+  c.perturbation_file = "";
+  c.task_db = dir.string();
+  c.pictures = false;
+  std::vector<std::string> names;
+  for (const auto& n : ls::agentNames())
+    if (n != "Man-machineInterface") names.push_back(n);
+  ls::AgentHost host(c, names, true);
+  la::AgentLink op(host.context(), "Operator", host.endpoints());
+  EXPECT_EQ(control(op, "Status"), (std::vector<std::string>{"status", "Idle"}));
+  {
+    TaskThread task(host, "PauseMe");
+    EXPECT_EQ(waitState(op, "Running"), at("status", "Running", sheet, 1, "Wait", 3));
+    EXPECT_EQ(control(op, "Pause"), at("pausing", "Pausing", sheet, 1, "Wait", 3));
+    EXPECT_EQ(waitState(op, "Paused"), at("status", "Paused", sheet, 2, "Find", 3));
+    const auto vision_before = host.agentCounts("VisionSystem").first;
+    std::this_thread::sleep_for(std::chrono::milliseconds(300));
+    EXPECT_EQ(control(op, "Status"), at("status", "Paused", sheet, 2, "Find", 3));
+    EXPECT_EQ(host.agentCounts("VisionSystem").first, vision_before);  // Find held
+
+    const auto step = control(op, "Step");
+    ASSERT_FALSE(step.empty());
+    EXPECT_EQ(step[0], "stepping");
+    EXPECT_EQ(waitState(op, "Paused"), at("status", "Paused", sheet, 3, "MoveP", 3));
+    const auto arm_after_step = host.agentCounts("ArmController").first;
+    std::this_thread::sleep_for(std::chrono::milliseconds(300));
+    EXPECT_EQ(control(op, "Status"), at("status", "Paused", sheet, 3, "MoveP", 3));
+    EXPECT_EQ(host.agentCounts("ArmController").first, arm_after_step);  // MoveP held
+
+    const auto resumed = control(op, "Resume");
+    ASSERT_FALSE(resumed.empty());
+    EXPECT_EQ(resumed[0], "resuming");
+    task.thread.join();
+    EXPECT_EQ(task.report.status, lt::TaskStatus::Succeeded) << task.report.message;
+    ASSERT_EQ(task.report.records.size(), 3u);
+    for (const auto& r : task.report.records)
+      EXPECT_EQ(r.status, lt::CommandStatus::Succeeded) << r.command;
+  }
+  EXPECT_EQ(control(op, "Status"), (std::vector<std::string>{"status", "Idle"}));
+}
+
+// Pause while idle makes the next task start paused (deterministic single-stepping);
+// a second TaskInstruction is refused while one runs; Abort ends the task before line 1.
+TEST(SystemControl, PauseWhileIdleStartsTheNextTaskPausedAndAbortEndsIt) {
+  const auto dir = testTempDir();
+  const std::string sheet = (dir / "TaskOrder_Waits.txt").string();
+  writeText(sheet, "Wait/10\nWait/10\n");
+  ls::SystemConfig c;
+  c.perturbation_file = "";
+  c.task_db = dir.string();
+  ls::AgentHost host(c, {"TaskPlanner"}, true);
+  la::AgentLink op(host.context(), "Operator", host.endpoints());
+  EXPECT_EQ(control(op, "Resume"), (std::vector<std::string>{"not running", "Idle"}));
+  EXPECT_EQ(control(op, "Pause"),
+            (std::vector<std::string>{"armed: the next task starts paused", "Idle"}));
+  TaskThread task(host, "Waits");
+  EXPECT_EQ(waitState(op, "Paused"), at("status", "Paused", sheet, 1, "Wait", 2));
+  const la::RequestResult again =
+      op.request("TaskPlanner", la::Message{"Operator", "TaskInstruction", {"Waits"}},
+                 std::chrono::seconds(10));
+  EXPECT_EQ(again.status, la::RequestStatus::kRejected);
+  EXPECT_EQ(again.reason,
+            "TaskPlanner failed TaskInstruction: task Waits is running; Abort it or wait for its "
+            "end");
+  EXPECT_EQ(control(op, "Abort"), at("aborting", "Paused", sheet, 1, "Wait", 2));
+  task.thread.join();
+  EXPECT_EQ(task.report.status, lt::TaskStatus::Aborted);
+  EXPECT_EQ(task.report.message, sheet + ":1: aborted before Wait");
+  EXPECT_EQ(control(op, "Status"), (std::vector<std::string>{"status", "Idle"}));
+}
+
+// The simulation's truth check of a succeeded task (run.hpp, truthCheck): a MoveFC that
+// reached its depth by the model but whose tip is truly outside the bore (pushed into the
+// air beside a wrongly found hole) fails the trial; one truly in passes. The bound is half
+// the model depth (the entry-plane error is a few mm).
+TEST(SystemRun, TruthCheckFailsAMoveFCThatIsNotTrulyInTheBore) {
+  lt::TaskReport report;
+  report.status = lt::TaskStatus::Succeeded;
+  lt::CommandRecord fc;
+  fc.command = "MoveFC";
+  fc.status = lt::CommandStatus::Succeeded;
+  fc.where.file = "TaskOrder_InsertBolt.txt";
+  fc.where.line = 42;
+  fc.where.column = 1;
+  fc.values = {{"true_depth_mm", "19.950"}, {"model_depth_mm", "20.004"}};
+  report.records.push_back(fc);
+  EXPECT_EQ(ls::truthCheck(report), "");
+  report.records[0].values = {{"true_depth_mm", "-7.689"}, {"model_depth_mm", "20.004"}};
+  EXPECT_EQ(ls::truthCheck(report),
+            "TaskOrder_InsertBolt.txt:42:1: MoveFC reported 20.00 mm in, but the bolt's tip is "
+            "truly -7.69 mm past the true entry (less than half): not inserted");
+  report.records[0].values = {{"true_depth_mm", "9.99"}, {"model_depth_mm", "20.0"}};
+  EXPECT_NE(ls::truthCheck(report), "");
+  report.records[0].values = {{"true_depth_mm", "10.01"}, {"model_depth_mm", "20.0"}};
+  EXPECT_EQ(ls::truthCheck(report), "");
+  // A failed task is judged by its own failure, not by the truth.
+  report.status = lt::TaskStatus::Failed;
+  report.records[0].values = {{"true_depth_mm", "-7.689"}, {"model_depth_mm", "20.004"}};
+  EXPECT_EQ(ls::truthCheck(report), "");
 }

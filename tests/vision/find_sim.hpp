@@ -20,6 +20,7 @@
 #include <linework/sim/renderer.hpp>
 #include <linework/sim/sim_camera.hpp>
 #include <linework/sim/world.hpp>
+#include <linework/vision/hole_detection.hpp>
 
 #ifndef LINEWORK_SOURCE_DIR
 #define LINEWORK_SOURCE_DIR "."  // benchmarks run from the source tree
@@ -143,6 +144,23 @@ struct PerturbedFindSim {
     models::StereoFrame frame;
     Eigen::Isometry3d trueHole() const { return truth.worldPose(kFeature); }
   };
+
+  /// Where the true hole's rim (radius 9 mm) is centred in each image: the true pose
+  /// through the true rig (the perturbed calibration). ok is false when it does not project.
+  struct TrueCentres {
+    bool ok = false;
+    Eigen::Vector2d left_px = Eigen::Vector2d::Zero(), right_px = Eigen::Vector2d::Zero();
+  };
+  TrueCentres trueCentres(const Draw& d) const {
+    const models::StereoRig true_rig = sim::perturbRig(rig, d.perturbation);
+    const Eigen::Vector3d h = d.T_world_left_true.inverse() * d.trueHole().translation();
+    const Eigen::Vector3d n =
+        d.T_world_left_true.linear().transpose() * d.trueHole().linear().col(2);
+    const auto l = vision::projectCircle(true_rig.left, h, n, 0.009);
+    const auto r = vision::projectCircle(true_rig.right, true_rig.T_right_left() * h,
+                                         true_rig.T_right_left().linear() * n, 0.009);
+    return {l.ok && r.ok, l.ellipse.centre_px, r.ellipse.centre_px};
+  }
 
   /// Draws the truth with `seed`, builds its world and renders one stereo pair.
   Draw draw(std::uint64_t seed) const {

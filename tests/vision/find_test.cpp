@@ -6,6 +6,7 @@
 
 #include <cmath>
 #include <cstdio>
+#include <numbers>
 
 #include <linework/vision/find.hpp>
 
@@ -91,7 +92,7 @@ TEST(Find, RenderedStereoAtOneMetre) {
   // Rendered pair, image noise 2 grey levels, seeded viewpoints at 0.9-1.1 m. What the
   // geometry allows with FindOptions' 0.15 px per centre coordinate: lateral sigma
   // z sigma / f ~ 0.3 mm, depth sigma z^2 sqrt(2) sigma / (f b) ~ 1.3 mm (find.hpp,
-  // "Accuracy"). Found in ~80% of the views (vision_find_bench; the rest are refused, not
+  // "Accuracy"). Found in ~85% of the views (vision_find_bench; the rest are refused, not
   // wrong), so >= 1/2 is asserted on this small subset; every found centre must be within
   // 5 sigma of the truth in the metric of its own covariance (Mahalanobis^2 < 25, a loose
   // bound on a chi-square of 3 dof: P(> 25) ~ 2e-5 if the covariance is right).
@@ -194,18 +195,78 @@ TEST(Find, AutoAtTheDefaultRobotStateUnderDefaultPerturbations) {
       continue;
     }
     ++found;
-    const auto true_rig = linework::sim::perturbRig(sim.rig, d.perturbation);
-    const Eigen::Vector3d h = d.T_world_left_true.inverse() * d.trueHole().translation();
-    const Eigen::Vector3d nrm =
-        d.T_world_left_true.linear().transpose() * d.trueHole().linear().col(2);
-    const auto tl = lv::projectCircle(true_rig.left, h, nrm, 0.009);
-    const auto tr = lv::projectCircle(true_rig.right, true_rig.T_right_left() * h,
-                                      true_rig.T_right_left().linear() * nrm, 0.009);
-    ASSERT_TRUE(tl.ok && tr.ok);
-    EXPECT_LT((r.summary.left.measured_px - tl.ellipse.centre_px).norm(), 1.0)
+    const auto truth = sim.trueCentres(d);
+    ASSERT_TRUE(truth.ok);
+    EXPECT_LT((r.summary.left.measured_px - truth.left_px).norm(), 1.0)
         << "draw " << seed << lt::replay();
-    EXPECT_LT((r.summary.right.measured_px - tr.ellipse.centre_px).norm(), 1.0)
+    EXPECT_LT((r.summary.right.measured_px - truth.right_px).norm(), 1.0)
         << "draw " << seed << lt::replay();
   }
   EXPECT_GE(found, n - 1) << lt::replay();
 }
+
+namespace {
+/// Paints the disc of radius `radius_px` about `centre_px` in `image` with grey level `level`:
+/// an occluder (the held bolt's end) in front of the hole.
+void paintDisc(lm::Image& image, const Eigen::Vector2d& centre_px, double radius_px, int level) {
+  for (int v = 0; v < image.height; ++v) {
+    for (int u = 0; u < image.width; ++u) {
+      if ((Eigen::Vector2d(u, v) - centre_px).norm() > radius_px) continue;
+      for (int c = 0; c < image.channels; ++c)
+        image.data[(static_cast<size_t>(v) * image.width + u) * image.channels + c] =
+            static_cast<std::uint8_t>(level);
+    }
+  }
+}
+}  // namespace
+
+TEST(Find, HoleHiddenInOneImageIsRefusedWithTheReasons) {
+  // The same view with the whole right-image hole under the occluder: nothing to match, so
+  // kNotFound, with the rim fit's and the match's reasons.
+  auto& s = sim();
+  const Eigen::Isometry3d T_world_left = s.viewpoint(1.0, 20, 15);
+  auto frame = s.grab(T_world_left, 2.0, 91);
+  const Eigen::Vector3d h_left = T_world_left.inverse() * s.trueHole().translation();
+  const Eigen::Vector3d n_left = T_world_left.linear().transpose() * s.trueHole().linear().col(2);
+  const auto tr = lv::projectCircle(s.rig.right, s.rig.T_right_left() * h_left,
+                                    s.rig.T_right_left().linear() * n_left, 0.009);
+  ASSERT_TRUE(tr.ok);
+  paintDisc(frame.right, tr.ellipse.centre_px, 2.5 * tr.ellipse.semi_major_px, 30);
+  const auto r =
+      lv::findHole(s.rig, frame.left, frame.right, s.nominal, lt::FindSim::kFeature, T_world_left);
+  EXPECT_EQ(r.summary.status, lv::TrackStatus::kNotFound) << r.summary.report();
+  EXPECT_THAT(r.summary.message, HasSubstr("Hole_RoadSide_CrossArm not found: "));
+  EXPECT_THAT(r.summary.message, HasSubstr("was not found in the other by matching: "));
+}
+
+class FindBoltInFront : public ::testing::TestWithParam<std::uint64_t> {};
+
+TEST_P(FindBoltInFront, HoleMatchedFromTheOtherImage) {
+  // Draws 42 and 94 of the default perturbations with the arm at the ready pose that
+  // robot.yaml shipped before (joint_2 15 deg, joint_5 -75 deg: the bolt's tip level with the
+  // hole entry; the main job's seeds 42 and 94 of `linework run` then): the hole lands next
+  // to, or half behind, the held bolt's end in the right image. The right rim fit then fails (its
+  // patch holds the bolt's edge: the fitted ellipse is 22% too large, or collapses to 0.8 px) and
+  // no stereo pair passed; Find step 2b matches the hole accepted in the left image into the right
+  // one (the bolt's pixels get no weight). Asserted as in
+  // AutoAtTheDefaultRobotStateUnderDefaultPerturbations: found, the right centre by matching, both
+  // centres within 1 px of the true ellipse centres (the left rim fit is within ~0.5 px, the match
+  // adds ~0.2 px of bore parallax; a wrong match is at least a hole diameter, ~6 px, away).
+  lt::PerturbedFindSim sim;
+  sim.robot.state.positions["joint_2"] = 15 * std::numbers::pi / 180;
+  sim.robot.state.positions["joint_5"] = -75 * std::numbers::pi / 180;
+  const auto d = sim.draw(GetParam());
+  const auto r = lv::findHole(sim.rig, d.frame.left, d.frame.right, sim.nominal,
+                              lt::PerturbedFindSim::kFeature, sim.believedWorldLeft());
+  std::printf("draw %llu: %s\n", static_cast<unsigned long long>(GetParam()),
+              r.summary.report().c_str());
+  ASSERT_TRUE(r.ok()) << r.summary.message;
+  EXPECT_TRUE(r.summary.right.matched);
+  EXPECT_GE(r.summary.right.matched_fraction, lv::FindOptions{}.min_matched_fraction);
+  const auto truth = sim.trueCentres(d);
+  ASSERT_TRUE(truth.ok);
+  EXPECT_LT((r.summary.left.measured_px - truth.left_px).norm(), 1.0);
+  EXPECT_LT((r.summary.right.measured_px - truth.right_px).norm(), 1.0);
+}
+
+INSTANTIATE_TEST_SUITE_P(Draws, FindBoltInFront, ::testing::Values(42u, 94u));

@@ -2,8 +2,12 @@
 #include "linework/vision/find.hpp"
 
 #include <Eigen/Dense>
+#include <Eigen/Geometry>
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
+#include <cstdio>
+#include <optional>
 #include <sstream>
 #include <stdexcept>
 
@@ -286,6 +290,249 @@ FindResult solve(const models::StereoRig& rig, const Context& c, FindResult r,
   return r;
 }
 
+/// Grey level (channel mean) of `im` at (u, v), bilinear; NaN outside the image.
+double greyAt(const models::Image& im, double u, double v) {
+  if (!(u >= 0 && v >= 0 && u <= im.width - 1 && v <= im.height - 1)) return kNaN;
+  const int x = std::min(static_cast<int>(u), im.width - 2);
+  const int y = std::min(static_cast<int>(v), im.height - 2);
+  const double fx = u - x, fy = v - y;
+  const auto g = [&](int xx, int yy) {
+    const std::uint8_t* px =
+        im.data.data() + (static_cast<size_t>(yy) * im.width + xx) * im.channels;
+    return im.channels == 3 ? (px[0] + px[1] + px[2]) / 3.0 : static_cast<double>(px[0]);
+  };
+  return (1 - fy) * ((1 - fx) * g(x, y) + fx * g(x + 1, y)) +
+         fy * ((1 - fx) * g(x, y + 1) + fx * g(x + 1, y + 1));
+}
+
+/// Stereo fallback (find.hpp step 2b): the patch around a hole accepted in one image
+/// (src) is found in the other (dst) by robust matching.
+struct HoleMatch {
+  bool ok = false;
+  Eigen::Vector2d centre_px = Eigen::Vector2d::Constant(kNaN);
+  Eigen::Matrix2d covariance_px2 = Eigen::Matrix2d::Constant(kNaN);
+  double matched_fraction = 0;  ///< Of the hole's contrast energy, at the result.
+  double rms_dn = kNaN;         ///< Weighted RMS residual of the matched pixels.
+  std::string why;              ///< Why not, when !ok.
+};
+
+/// 1-sigma error added to a matched centre (find.hpp step 2b), px.
+constexpr double kMatchBiasPx = 0.25;
+
+/// Tukey's biweight of r / tau (1 at 0, 0 beyond tau).
+inline double tukey(double r, double tau) {
+  const double t = r / tau;
+  return std::abs(t) < 1 ? (1 - t * t) * (1 - t * t) : 0.0;
+}
+
+/// Matches the hole of `src_det` (in image `src` of camera `src_cam`) in `dst`: the template
+/// T_k = I_src(c_src + k) (k on the integer grid of half-size ceil(a + max(3, 0.7 a))) against
+/// I_dst(c + A k), A the Jacobian at c_src of the map src pixel -> dst pixel induced by the
+/// plane (point plane_p_src, normal plane_n_src; the face the hole is drilled in; the two
+/// cameras see the same grey levels, so no gain or offset). Residuals r_k beyond
+/// tau = options.match_outlier_dn get no weight (Tukey's biweight), so what hides part of the
+/// hole in dst (the held bolt) drops out. The positions `search_px` (the epipolar band)
+/// within `radius_px` of `dst_centre0` are scored by the matched fraction of the hole's
+/// contrast energy sum_k e_k tukey(r_k) / sum_k e_k, e_k = (T_k - F)^2 (F the face level,
+/// the median of the template outside the rim); Gauss-Newton (IRLS) on c from the 4 best
+/// separated maxima; the first refined centre with a matched fraction of at least
+/// options.min_matched_fraction, a weighted RMS residual of at most
+/// detection.max_model_rms_dn and that `accept` (stereo geometry and prior) takes wins.
+template <typename Accept>
+HoleMatch matchHole(const models::PinholeCamera& src_cam, const models::Image& src,
+                    const models::PinholeCamera& dst_cam, const models::Image& dst,
+                    const Eigen::Isometry3d& T_dst_src, const HoleDetection& src_det,
+                    const Eigen::Vector3d& plane_p_src, const Eigen::Vector3d& plane_n_src,
+                    const std::vector<Eigen::Vector2d>& search_px,
+                    const Eigen::Vector2d& dst_centre0, double radius_px,
+                    const FindOptions& options, Accept&& accept) {
+  HoleMatch m;
+  const Ellipse& e = src_det.ellipse;
+  const Eigen::Vector2d c_src = e.centre_px;
+  // The plane-induced map and its Jacobian (central differences of 1 px).
+  const auto map = [&](const Eigen::Vector2d& x) -> std::optional<Eigen::Vector2d> {
+    const models::Unprojection u = src_cam.unproject(x);
+    if (!u.converged()) return std::nullopt;
+    const double den = plane_n_src.dot(u.ray_cam);
+    if (std::abs(den) < 1e-9) return std::nullopt;
+    const double t = plane_n_src.dot(plane_p_src) / den;
+    if (!(t > 0)) return std::nullopt;
+    return dst_cam.project(T_dst_src * (t * u.ray_cam));
+  };
+  Eigen::Matrix2d A;
+  for (int k = 0; k < 2; ++k) {
+    const Eigen::Vector2d d = Eigen::Vector2d::Unit(k);
+    const auto xp = map(c_src + d), xm = map(c_src - d);
+    if (!xp || !xm) {
+      m.why = "the face plane does not map the hole into the other image";
+      return m;
+    }
+    A.col(k) = 0.5 * (*xp - *xm);
+  }
+  // Template.
+  const double a = e.semi_major_px;
+  const int h = static_cast<int>(std::ceil(a + std::max(3.0, 0.7 * a)));
+  std::vector<Eigen::Vector2d> mapped;
+  std::vector<double> T, outside;
+  for (int dy = -h; dy <= h; ++dy) {
+    for (int dx = -h; dx <= h; ++dx) {
+      const Eigen::Vector2d k(dx, dy);
+      const double t = greyAt(src, c_src.x() + dx, c_src.y() + dy);
+      if (!std::isfinite(t)) continue;
+      mapped.push_back(A * k);
+      T.push_back(t);
+      // Outside the rim by more than 1 px: the face.
+      const Eigen::Vector2d q = Eigen::Rotation2Dd(-e.angle_rad) * k;
+      const double rho = std::hypot(q.x() / (e.semi_major_px + 1), q.y() / (e.semi_minor_px + 1));
+      if (rho > 1) outside.push_back(t);
+    }
+  }
+  if (outside.size() < 8) {
+    m.why = "the template around the hole leaves the image";
+    return m;
+  }
+  std::nth_element(outside.begin(), outside.begin() + outside.size() / 2, outside.end());
+  const double F = outside[outside.size() / 2];
+  const int n = static_cast<int>(T.size());
+  std::vector<double> energy(n);
+  double energy_sum = 0;
+  for (int i = 0; i < n; ++i) energy_sum += energy[i] = (T[i] - F) * (T[i] - F);
+  if (!(energy_sum > 0)) {
+    m.why = "the template has no contrast";
+    return m;
+  }
+  const double tau = options.match_outlier_dn;
+  // Matched and contradicted fractions of the hole's contrast energy at dst centre c:
+  // matched where dst agrees with the template (Tukey weight), contradicted where dst shows
+  // the bare face (|J - F| < tau) where the template has hole contrast (|T - F| >= tau): a
+  // hidden part of the hole shows the occluder, not the face. -1 when half the template
+  // leaves the image.
+  struct Score {
+    double matched = -1, contradicted = 1;
+    double value() const { return matched - contradicted; }
+  };
+  const auto evaluate = [&](const Eigen::Vector2d& c) {
+    Score sc;
+    int valid = 0;
+    double matched = 0, contradicted = 0;
+    for (int i = 0; i < n; ++i) {
+      const double j = greyAt(dst, c.x() + mapped[i].x(), c.y() + mapped[i].y());
+      if (!std::isfinite(j)) continue;
+      ++valid;
+      const double w = tukey(j - T[i], tau);
+      matched += energy[i] * w;
+      if (w == 0 && std::abs(j - F) < tau && std::abs(T[i] - F) >= tau) contradicted += energy[i];
+    }
+    if (valid < n / 2) return sc;
+    sc.matched = matched / energy_sum;
+    sc.contradicted = contradicted / energy_sum;
+    return sc;
+  };
+  struct Scored {
+    Eigen::Vector2d c;
+    Score score;
+  };
+  std::vector<Scored> grid;
+  for (const Eigen::Vector2d& c : search_px) {
+    if ((c - dst_centre0).norm() > radius_px) continue;
+    const Score sc = evaluate(c);
+    if (sc.matched > 0) grid.push_back({c, sc});
+  }
+  std::sort(grid.begin(), grid.end(),
+            [](const Scored& x, const Scored& y) { return x.score.value() > y.score.value(); });
+  std::vector<Scored> maxima;
+  for (const Scored& g : grid) {
+    if (static_cast<int>(maxima.size()) >= 4) break;
+    bool near = false;
+    for (const Scored& o : maxima) near = near || (o.c - g.c).norm() < std::max(2.0, a);
+    if (!near) maxima.push_back(g);
+  }
+  std::string last = "no position of the other image matches the hole's patch";
+  for (const Scored& start : maxima) {
+    // Sub-pixel: the best of a 0.1 px grid over +-0.6 px, twice (the score is piecewise
+    // smooth, which Gauss-Newton on the redescending weights does not handle).
+    Eigen::Vector2d c = start.c;
+    Score best = start.score;
+    for (const double step : {0.2, 0.05}) {
+      const Eigen::Vector2d c0 = c;
+      for (int iy = -6; iy <= 6; ++iy) {
+        for (int ix = -6; ix <= 6; ++ix) {
+          const Eigen::Vector2d q = c0 + step * Eigen::Vector2d(ix, iy);
+          const Score sc = evaluate(q);
+          if (sc.value() > best.value()) {
+            best = sc;
+            c = q;
+          }
+        }
+      }
+    }
+    // Covariance of c: Gauss-Newton normal matrix of the weighted residuals at c.
+    Eigen::Matrix2d H = Eigen::Matrix2d::Zero();
+    double wr2 = 0, wsum = 0;
+    for (int i = 0; i < n; ++i) {
+      const double u = c.x() + mapped[i].x(), v = c.y() + mapped[i].y();
+      const double j = greyAt(dst, u, v);
+      const double gu = greyAt(dst, u + 0.5, v) - greyAt(dst, u - 0.5, v);
+      const double gv = greyAt(dst, u, v + 0.5) - greyAt(dst, u, v - 0.5);
+      if (!std::isfinite(j) || !std::isfinite(gu) || !std::isfinite(gv)) continue;
+      const double r = j - T[i];
+      const double w = tukey(r, tau);
+      if (w <= 0) continue;
+      const Eigen::Vector2d d(gu, gv);
+      H += w * d * d.transpose();
+      wr2 += w * r * r;
+      wsum += w;
+    }
+    const double fraction = best.matched;
+    const double s2 = wr2 / std::max(1.0, wsum - 2);
+    const double rms = std::sqrt(s2);
+    char buf[200];
+    if (best.contradicted > options.max_contradicted_fraction) {
+      std::snprintf(buf, sizeof buf,
+                    "the best match at (%.1f, %.1f) shows the bare face where %.0f%% of the "
+                    "hole's contrast is (at most %.0f%%)",
+                    c.x(), c.y(), 100 * best.contradicted, 100 * options.max_contradicted_fraction);
+      last = buf;
+      continue;
+    }
+    if (fraction < options.min_matched_fraction) {
+      std::snprintf(buf, sizeof buf,
+                    "the best match at (%.1f, %.1f) explains %.0f%% of the hole's contrast "
+                    "(at least %.0f%%)",
+                    c.x(), c.y(), 100 * fraction, 100 * options.min_matched_fraction);
+      last = buf;
+      continue;
+    }
+    if (rms > options.detection.max_model_rms_dn) {
+      std::snprintf(buf, sizeof buf,
+                    "the match at (%.1f, %.1f) leaves %.1f grey levels RMS (at most %.1f)", c.x(),
+                    c.y(), rms, options.detection.max_model_rms_dn);
+      last = buf;
+      continue;
+    }
+    std::string why;
+    if (!accept(c, why)) {
+      std::snprintf(buf, sizeof buf, "the match at (%.1f, %.1f) ", c.x(), c.y());
+      last = buf + why;
+      continue;
+    }
+    const Eigen::Matrix2d cov_match = s2 * H.inverse();
+    if (!cov_match.allFinite()) continue;
+    m.ok = true;
+    m.centre_px = c;
+    // The result inherits the src centre's error (mapped) plus the matching's own, plus
+    // kMatchBiasPx^2: the bore seen through the hole is deeper than the rim, so its part of
+    // the template matches with a smaller disparity (-0.2 px on unhidden holes at 1.55 m).
+    m.covariance_px2 = A * src_det.centre_covariance_px2 * A.transpose() + cov_match +
+                       kMatchBiasPx * kMatchBiasPx * Eigen::Matrix2d::Identity();
+    m.matched_fraction = fraction;
+    m.rms_dn = rms;
+    return m;
+  }
+  m.why = last;
+  return m;
+}
+
 /// Stereo pairing of the coarse candidates (find.hpp step 2): every left x right pair is
 /// triangulated; pairs with an RMS reprojection residual above max_pair_residual_px or
 /// farther than 4 sigmas from the prior centre (laterally sigma = prior_sigma_m, along the
@@ -315,15 +562,41 @@ void pairCandidates(const models::StereoRig& rig, const models::Image& left,
       sigma, p0.squaredNorm() / std::max(1e-9, fb) * options.calibration_disparity_sigma_px);
   const Eigen::Vector3d ray = p0.normalized();
   constexpr double kResidualSigmaPx = 2.0;
+  // The stereo and prior gates of a pair of centres; on false `why` says which failed.
+  const auto gate = [&](const Eigen::Vector2d& pl, const Eigen::Vector2d& pr, TriangulatedPoint& t,
+                        double& lateral, double& along, std::string* why) {
+    t = triangulate(rig, pl, pr, topt);
+    char buf[200];
+    if (!t.ok()) {
+      if (why) *why = "does not triangulate with the other image's centre";
+      return false;
+    }
+    if (t.reprojection_error_px > options.max_pair_residual_px) {
+      std::snprintf(buf, sizeof buf, "is %.1f px RMS off the epipolar geometry (at most %.1f)",
+                    t.reprojection_error_px, options.max_pair_residual_px);
+      if (why) *why = buf;
+      return false;
+    }
+    const Eigen::Vector3d d = t.p_left_m - p0;
+    along = d.dot(ray);
+    lateral = (d - along * ray).norm();
+    if (lateral > 4 * sigma * std::sqrt(2.0) || std::abs(along) > 4 * sigma_z) {
+      std::snprintf(buf, sizeof buf,
+                    "triangulates %.0f mm across and %.0f mm along the line of sight from the "
+                    "prior (4 sigma: %.0f and %.0f mm)",
+                    1e3 * lateral, 1e3 * along, 1e3 * 4 * sigma * std::sqrt(2.0),
+                    1e3 * 4 * sigma_z);
+      if (why) *why = buf;
+      return false;
+    }
+    return true;
+  };
   for (size_t i = 0; i < cl.size(); ++i) {
     for (size_t j = 0; j < cr.size(); ++j) {
       if (!(cl[i].score > 0 && cr[j].score > 0)) continue;
-      const TriangulatedPoint t = triangulate(rig, cl[i].centre_px, cr[j].centre_px, topt);
-      if (!t.ok() || t.reprojection_error_px > options.max_pair_residual_px) continue;
-      const Eigen::Vector3d d = t.p_left_m - p0;
-      const double along = d.dot(ray);
-      const double lateral = (d - along * ray).norm();
-      if (lateral > 4 * sigma * std::sqrt(2.0) || std::abs(along) > 4 * sigma_z) continue;
+      TriangulatedPoint t;
+      double lateral = 0, along = 0;
+      if (!gate(cl[i].centre_px, cr[j].centre_px, t, lateral, along, nullptr)) continue;
       const double res = t.reprojection_error_px / kResidualSigmaPx;
       const double cost = -2 * std::log(cl[i].score) - 2 * std::log(cr[j].score) +
                           0.5 * std::pow(lateral / sigma, 2) + 0.5 * std::pow(along / sigma_z, 2) +
@@ -347,28 +620,134 @@ void pairCandidates(const models::StereoRig& rig, const models::Image& left,
     e.centre_px = k.centre_px;
     return e;
   };
-  int tried = 0;
+  // Fine fits of the tried pairs, kept for the fallback (one per side and pair).
+  struct Tried {
+    HoleDetection a, b;
+    Eigen::Vector3d p;
+  };
+  std::vector<Tried> tried;
   for (const Pair& p : pairs) {
-    if (tried++ >= options.max_pairs_tried) break;
-    HoleDetection a =
-        refineHole(left, start(s.left.predicted, cl[p.i], p.p, true), s.left.predicted, dl);
-    if (!a.ok()) continue;
-    HoleDetection b =
-        refineHole(right, start(s.right.predicted, cr[p.j], p.p, false), s.right.predicted, dr);
-    if (!b.ok()) continue;
-    a.candidates = cl;
-    b.candidates = cr;
-    s.left.detection = std::move(a);
-    s.right.detection = std::move(b);
-    return;
+    if (static_cast<int>(tried.size()) >= options.max_pairs_tried) break;
+    Tried t;
+    t.p = p.p;
+    t.a = refineHole(left, start(s.left.predicted, cl[p.i], p.p, true), s.left.predicted, dl);
+    if (t.a.ok())
+      t.b = refineHole(right, start(s.right.predicted, cr[p.j], p.p, false), s.right.predicted, dr);
+    if (t.a.ok() && t.b.ok()) {
+      t.a.candidates = cl;
+      t.b.candidates = cr;
+      s.left.detection = std::move(t.a);
+      s.right.detection = std::move(t.b);
+      return;
+    }
+    tried.push_back(std::move(t));
+  }
+  // Step 2b: a hole accepted in the left image whose partner in the right image is hidden in
+  // part (the held bolt in front of it) is matched into the right image, and vice versa.
+  std::string match_why;
+  if (options.match_partly_hidden) {
+    struct Source {
+      bool left;
+      const HoleDetection* det;
+      Eigen::Vector3d p;
+    };
+    std::vector<Source> sources;
+    for (const Tried& t : tried) {
+      if (t.a.ok()) sources.push_back({true, &t.a, t.p});
+    }
+    // The single-image detections (every candidate refined in order) when no pair gave one.
+    for (const FindView* v : {&s.left, &s.right}) {
+      if (!v->detection.ok()) continue;
+      // Depth of the prior, on the ray of the detected centre.
+      sources.push_back({v == &s.left, &v->detection, p0});
+    }
+    const Eigen::Vector3d n_left = n0;
+    std::vector<Eigen::Vector2d> done_left, done_right;
+    for (const Source& src : sources) {
+      auto& done = src.left ? done_left : done_right;
+      bool seen = false;
+      for (const auto& d : done) seen = seen || (d - src.det->ellipse.centre_px).norm() < 0.5;
+      if (seen) continue;
+      done.push_back(src.det->ellipse.centre_px);
+      const models::PinholeCamera& cam_s = src.left ? rig.left : rig.right;
+      const models::PinholeCamera& cam_d = src.left ? rig.right : rig.left;
+      const Eigen::Isometry3d T_ds = src.left ? T_rl : T_rl.inverse();
+      const Eigen::Vector3d plane_p = src.left ? src.p : Eigen::Vector3d(T_rl * src.p);
+      const Eigen::Vector3d plane_n = src.left ? n_left : Eigen::Vector3d(T_rl.linear() * n_left);
+      FindView& vd = src.left ? s.right : s.left;
+      const double radius = src.left ? dr.search_radius_px : dl.search_radius_px;
+      // Search positions: the epipolar band of the source centre, depths within the prior's
+      // gate along the line of sight, +-2 px across the line (calibration error).
+      std::vector<Eigen::Vector2d> band;
+      {
+        const models::Unprojection u = cam_s.unproject(src.det->ellipse.centre_px);
+        const Eigen::Vector3d p0s = src.left ? p0 : Eigen::Vector3d(T_rl * p0);
+        const double t0 = u.converged() ? p0s.dot(u.ray_cam) : 0.0;
+        const double reach = 4 * sigma_z;
+        // Step: 0.25 px of disparity, fb / z^2 px per metre.
+        const double dt = std::max(1e-4, 0.25 * t0 * t0 / std::max(1e-9, fb));
+        bool have_prev = false;
+        Eigen::Vector2d prev = Eigen::Vector2d::Zero();
+        for (double t = std::max(0.05, t0 - reach); u.converged() && t <= t0 + reach; t += dt) {
+          const auto x = cam_d.project(T_ds * (t * u.ray_cam));
+          if (!x) continue;
+          if (have_prev && (*x - prev).norm() > 1e-9) {
+            const Eigen::Vector2d dir = (*x - prev).normalized();
+            const Eigen::Vector2d across(-dir.y(), dir.x());
+            for (double o = -2.0; o <= 2.0 + 1e-9; o += 0.5) band.push_back(*x + o * across);
+          }
+          prev = *x;
+          have_prev = true;
+        }
+      }
+      const auto accept = [&](const Eigen::Vector2d& c, std::string& why) {
+        TriangulatedPoint t;
+        double lateral = 0, along = 0;
+        return src.left ? gate(src.det->ellipse.centre_px, c, t, lateral, along, &why)
+                        : gate(c, src.det->ellipse.centre_px, t, lateral, along, &why);
+      };
+      const HoleMatch m =
+          matchHole(cam_s, src.left ? left : right, cam_d, src.left ? right : left, T_ds, *src.det,
+                    plane_p, plane_n, band, vd.predicted.centre_px, radius, options, accept);
+      if (!m.ok) {
+        if (match_why.empty()) {
+          char buf[120];
+          std::snprintf(buf, sizeof buf, "; the hole found in the %s image at (%.1f, %.1f) ",
+                        src.left ? "left" : "right", src.det->ellipse.centre_px.x(),
+                        src.det->ellipse.centre_px.y());
+          match_why = buf + std::string("was not found in the other by matching: ") + m.why;
+        }
+        continue;
+      }
+      HoleDetection ds = *src.det;
+      HoleDetection dd;
+      dd.status = HoleDetectionStatus::kOk;
+      dd.ellipse = vd.predicted;
+      dd.ellipse.centre_px = m.centre_px;
+      dd.centre_covariance_px2 = m.covariance_px2;
+      dd.model_rms_dn = m.rms_dn;
+      dd.contrast_dn = ds.contrast_dn * m.matched_fraction;
+      ds.candidates = src.left ? cl : cr;
+      dd.candidates = src.left ? cr : cl;
+      FindView& vs = src.left ? s.left : s.right;
+      vs.detection = std::move(ds);
+      vd.detection = std::move(dd);
+      vd.matched = true;
+      vd.matched_fraction = m.matched_fraction;
+      return;
+    }
   }
   // No consistent pair: report it on both sides unless a side already failed.
-  const std::string why = pairs.empty()
-                              ? "no left/right pair of rim candidates is consistent with the "
-                                "stereo geometry and the prior"
-                              : "no consistent left/right pair of rim candidates passed the fit";
+  const std::string why =
+      (pairs.empty() ? "no left/right pair of rim candidates is consistent with the "
+                       "stereo geometry and the prior"
+                     : "no consistent left/right pair of rim candidates passed the fit") +
+      match_why;
   for (FindView* v : {&s.left, &s.right}) {
-    if (!v->detection.ok()) continue;
+    if (!v->detection.ok()) {
+      if (!match_why.empty()) v->detection.reason += match_why;
+      continue;
+    }
     v->detection.status = HoleDetectionStatus::kNotFound;
     v->detection.reason = why;
   }
@@ -403,6 +782,12 @@ bool FindOptions::isValid(std::string* why) const {
   if (!(calibration_disparity_sigma_px >= 0 && std::isfinite(calibration_disparity_sigma_px)))
     return fail("calibration_disparity_sigma_px must be finite and >= 0");
   if (max_pairs_tried < 1) return fail("max_pairs_tried must be >= 1");
+  if (!(match_outlier_dn > 0 && std::isfinite(match_outlier_dn)))
+    return fail("match_outlier_dn must be finite and > 0");
+  if (!(min_matched_fraction > 0 && min_matched_fraction <= 1))
+    return fail("min_matched_fraction must be in (0, 1]");
+  if (!(max_contradicted_fraction >= 0 && max_contradicted_fraction <= 1))
+    return fail("max_contradicted_fraction must be in [0, 1]");
   return true;
 }
 
@@ -546,12 +931,22 @@ std::string updateEnvironment(models::Environment& scene, const std::string& fea
     scene.setWorldPose(feature, T_new);
     return "moved " + feature + " by " + mm3(T_new.translation() - before) + " mm (world)";
   } catch (const std::invalid_argument&) {
-    const Eigen::Vector3d delta = T_new.translation() - before;
-    Eigen::Isometry3d T_world_obj = scene.worldPose(h.owner->name);
-    T_world_obj.translation() += delta;
+    // The object moves rigidly so that its hole lands on T_new: position and axis (the
+    // axis is the measured one when Find had the object's tracked pose, else the DB's,
+    // and then the object only translates).
+    const Eigen::Isometry3d T_world_obj_old = scene.worldPose(h.owner->name);
+    const Eigen::Isometry3d T_hole_obj = scene.worldPose(feature).inverse() * T_world_obj_old;
+    Eigen::Isometry3d T_world_obj = T_new * T_hole_obj;
+    T_world_obj.linear() = Eigen::Quaterniond(T_world_obj.linear()).normalized().toRotationMatrix();
     scene.setWorldPose(h.owner->name, T_world_obj);
+    const Eigen::Vector3d delta = T_world_obj.translation() - T_world_obj_old.translation();
+    const double turn_deg =
+        Eigen::AngleAxisd(T_world_obj_old.linear().transpose() * T_world_obj.linear()).angle() *
+        180.0 / std::numbers::pi;
+    char turn[48];
+    std::snprintf(turn, sizeof turn, " and turned it by %.2f deg", turn_deg);
     return "the hole moved too far off its face to stay drilled; moved its object " +
-           h.owner->name + " by " + mm3(delta) + " mm (world) instead";
+           h.owner->name + " by " + mm3(delta) + " mm (world)" + turn + " instead";
   }
 }
 

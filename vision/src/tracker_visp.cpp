@@ -266,6 +266,7 @@ struct RefineResult {
   Eigen::Matrix<double, 6, 6> covariance = Eigen::Matrix<double, 6, 6>::Zero();
   double residual_px = 0;
   int samples = 0;
+  int candidates = 0;  // model samples projected inside the images (last iteration)
 };
 
 // Gauss-Newton on point-to-edge distances along the projected normals, edges found at
@@ -284,6 +285,7 @@ RefineResult refineEdges(const detail::ModelGeometry& g, const std::vector<Refin
   std::vector<double> abs_r;
   for (int it = 0; it < o.iterations; ++it) {
     rows.clear();
+    int candidates = 0;
     for (const RefineView& view : views) {
       const Eigen::Isometry3d T_c_obj = view.T_c_left * T;
       modelSamples(g, T_c_obj, view, o, samples);
@@ -312,6 +314,7 @@ RefineResult refineEdges(const detail::ModelGeometry& g, const std::vector<Refin
           }
         }
         if (!inside) continue;
+        ++candidates;
         int best = -1;
         double best_g = 0;
         for (int k = 1; k <= 2 * half + 1; ++k) {
@@ -338,6 +341,7 @@ RefineResult refineEdges(const detail::ModelGeometry& g, const std::vector<Refin
         rows.push_back({n.transpose() * dp * dX, -offset_px});
       }
     }
+    result.candidates = candidates;
     if (rows.size() < 12) return result;
     abs_r.resize(rows.size());
     for (std::size_t i = 0; i < rows.size(); ++i) abs_r[i] = std::abs(rows[i].r);
@@ -416,6 +420,7 @@ struct ModelTracker::Impl {
     }
     const RefineResult r = refineEdges(geometry, views, pose.T_frame_obj, options.refine);
     diag.refine_samples = r.samples;
+    diag.refine_candidates = r.candidates;
     if (!r.ok) return false;
     pose.T_frame_obj = r.T_left_obj;
     pose.covariance = r.covariance;
@@ -790,7 +795,16 @@ TrackedPose ModelTracker::initFromPose(const models::StereoFrame& frame,
   if (!rigid(T_cam_obj)) {
     return impl_->failed(TrackStatus::kInvalidInput, "the initial pose is not a rigid transform");
   }
-  TrackedPose pose = impl_->initialiseAt(T_cam_obj);
+  TrackedPose pose;
+  try {
+    pose = impl_->initialiseAt(T_cam_obj);
+  } catch (const std::exception& e) {
+    // ViSP can throw after its own initialisation too (the sub-pixel refinement gives the
+    // pose back to it; e.g. "the camera is inside the cylinder" for a pose far off).
+    impl_->initialised = false;
+    pose = impl_->failed(TrackStatus::kLost, std::string("ViSP: ") + e.what());
+    pose.T_frame_obj = T_cam_obj;
+  }
   pose.stamp_s = frame.stamp_s;
   return pose;
 }
@@ -860,6 +874,134 @@ TrackedPose ModelTracker::track(const models::Image& image) {
     impl_->initialised = false;
     return impl_->failed(TrackStatus::kLost, e.what());
   }
+}
+
+ImageShiftSearch ModelTracker::searchImageShift(const models::StereoFrame& frame,
+                                                const Eigen::Isometry3d& T_cam_obj,
+                                                int half_range_px, double sample_step_px) {
+  ImageShiftSearch out;
+  out.T_cam_obj = T_cam_obj;
+  try {
+    if (!rigid(T_cam_obj)) {
+      out.message = "the pose is not a rigid transform";
+      return out;
+    }
+    if (half_range_px < 0 || !(sample_step_px >= 1)) {
+      out.message = "need half_range_px >= 0 and sample_step_px >= 1";
+      return out;
+    }
+    Impl& im = *impl_;
+    if (std::string why = im.load(frame.left, im.is_stereo ? &frame.right : nullptr, nullptr);
+        !why.empty()) {
+      out.message = why;
+      return out;
+    }
+    struct Site {
+      int camera, u, v;
+      float nx, ny;
+    };
+    std::vector<Site> sites;
+    std::vector<cv::Mat> gx(im.pipes.size()), gy(im.pipes.size());
+    RefineOptions o = im.options.refine;
+    o.sample_step_px = sample_step_px;
+    std::vector<EdgeSample> samples;
+    Eigen::Vector2d centroid = Eigen::Vector2d::Zero();
+    int n_left = 0;
+    for (std::size_t c = 0; c < im.pipes.size(); ++c) {
+      const CameraPipe& pipe = im.pipes[c];
+      cv::Mat smooth;
+      cv::GaussianBlur(pipe.undistorted, smooth, cv::Size(0, 0), 1.5);
+      cv::Sobel(smooth, gx[c], CV_32F, 1, 0, 3, 0.125);
+      cv::Sobel(smooth, gy[c], CV_32F, 0, 1, 3, 0.125);
+      RefineView view;
+      view.fx = pipe.camera.fx();
+      view.fy = pipe.camera.fy();
+      view.cx = pipe.camera.cx();
+      view.cy = pipe.camera.cy();
+      view.T_c_left = c == 0 ? Eigen::Isometry3d::Identity() : im.T_right_left;
+      const Eigen::Isometry3d T_c_obj = view.T_c_left * T_cam_obj;
+      modelSamples(im.geometry, T_c_obj, view, o, samples);
+      for (const EdgeSample& es : samples) {
+        const Eigen::Vector3d X = T_c_obj * es.X_obj;
+        const Eigen::Vector3d X2 = X + T_c_obj.linear() * es.tangent_obj.normalized() * 1e-3;
+        if (X.z() <= 0.01 || X2.z() <= 0.01) continue;
+        const Eigen::Vector2d p(view.fx * X.x() / X.z() + view.cx,
+                                view.fy * X.y() / X.z() + view.cy);
+        const Eigen::Vector2d p2(view.fx * X2.x() / X2.z() + view.cx,
+                                 view.fy * X2.y() / X2.z() + view.cy);
+        Eigen::Vector2d t = p2 - p;
+        if (t.norm() < 1e-9) continue;
+        t.normalize();
+        const int u = static_cast<int>(std::lround(p.x())),
+                  v = static_cast<int>(std::lround(p.y()));
+        if (u < 0 || v < 0 || u >= pipe.camera.width() || v >= pipe.camera.height()) continue;
+        sites.push_back(
+            {static_cast<int>(c), u, v, static_cast<float>(-t.y()), static_cast<float>(t.x())});
+        if (c == 0) {
+          centroid += p;
+          ++n_left;
+        }
+      }
+    }
+    out.samples = static_cast<int>(sites.size());
+    if (n_left < 12 || sites.size() < 24) {
+      out.message = "too little of the model projects into the images (" +
+                    std::to_string(sites.size()) + " samples)";
+      return out;
+    }
+    centroid /= n_left;
+    const int width = im.pipes[0].camera.width(), height = im.pipes[0].camera.height();
+    const auto score = [&](int du, int dv) {
+      double sum = 0;
+      for (const Site& st : sites) {
+        const int u = st.u + du, v = st.v + dv;
+        if (u < 0 || v < 0 || u >= width || v >= height) continue;
+        const float a = gx[st.camera].at<float>(v, u), b = gy[st.camera].at<float>(v, u);
+        sum += std::abs(a * st.nx + b * st.ny);
+      }
+      return sum / sites.size();
+    };
+    out.score_at_zero = score(0, 0);
+    int best_u = 0, best_v = 0;
+    double best = out.score_at_zero;
+    for (int dv = -half_range_px; dv <= half_range_px; dv += 2) {
+      for (int du = -half_range_px; du <= half_range_px; du += 2) {
+        const double sc = score(du, dv);
+        if (sc > best) {
+          best = sc;
+          best_u = du;
+          best_v = dv;
+        }
+      }
+    }
+    const int cu = best_u, cv_ = best_v;
+    for (int dv = cv_ - 2; dv <= cv_ + 2; ++dv) {
+      for (int du = cu - 2; du <= cu + 2; ++du) {
+        const double sc = score(du, dv);
+        if (sc > best) {
+          best = sc;
+          best_u = du;
+          best_v = dv;
+        }
+      }
+    }
+    out.score = best;
+    out.shift_px = Eigen::Vector2d(best_u, best_v);
+    const CameraPipe& left = im.pipes[0];
+    const auto ray = [&](const Eigen::Vector2d& p) {
+      return Eigen::Vector3d((p.x() - left.camera.cx()) / left.camera.fx(),
+                             (p.y() - left.camera.cy()) / left.camera.fy(), 1.0)
+          .normalized();
+    };
+    Eigen::Isometry3d R = Eigen::Isometry3d::Identity();
+    R.linear() = Eigen::Quaterniond::FromTwoVectors(ray(centroid), ray(centroid + out.shift_px))
+                     .toRotationMatrix();
+    out.T_cam_obj = R * T_cam_obj;
+    out.ok = true;
+  } catch (const std::exception& e) {
+    out.message = e.what();
+  }
+  return out;
 }
 
 const TrackDiagnostics& ModelTracker::diagnostics() const { return impl_->diag; }

@@ -248,8 +248,11 @@ sensors:
     torque_range_Nm: [10, 10, 10]
 
 # As shipped: the platform lifted to put the arm base 8.9 m above the ground (the world
-# origin), the arm ready in front of the scene's hole: bolt along +x, its tip at
-# (0.932, 0, 0.602), 68 mm short of the hole entry (1.0, 0, 0.6). The elbow is folded
+# origin), the arm ready below and in front of the scene's hole: bolt along +x, its tip
+# at (0.928, 0, 0.557), 71.5 mm short of and 42.6 mm below the hole entry (1.0, 0, 0.6).
+# The bolt is kept out of the stereo pair's line of sight to the hole: with the tip level
+# with the entry (joint_2 15, joint_5 -75) it hid part of the hole in one image in 5 of
+# 100 seeded runs, and Find cannot measure a hole it does not see. The elbow is folded
 # (joint_3 60 of 65 deg): the hole is close for an arm of this size; inserting moves
 # joint_3 away from its limit. The arm and vehicle controllers rewrite the block below.
 state:
@@ -258,10 +261,10 @@ state:
   revolute_deg:
     boom_slew: 0
     joint_1: 0
-    joint_2: 15
+    joint_2: 20
     joint_3: 60
     joint_4: 0
-    joint_5: -75
+    joint_5: -80
     joint_6: 0
   prismatic_m:
     boom_lift: 7.7

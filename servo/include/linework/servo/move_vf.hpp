@@ -59,18 +59,51 @@
 // disagreement with any rigid placement of the two points (noise, calibration error): that
 // part of e cannot be servoed away, so the stop test uses the controllable error
 // J J+ e (controllable_error_px, RMS over the 8 coordinates in pixels): aligned when it
-// stays under tolerance_px for hold_frames consecutive frames.
+// stays under tolerance_px for hold_frames consecutive frames (settle_error_px = 0), else
+// the settle phase below begins.
 //
-// Accuracy and noise (tests/servo/move_vf_test.cpp, bench/servo_move_vf_bench.cpp): with
-// noise-free features and a 0.001 px tolerance the tip ends within 0.005 mm and 0.01 deg of
-// the true axis (3 seeds) despite the kinematic, mount and calibration errors of
-// sim/perturbations/movevf.yaml. With noise the end point is limited by the stereo depth
-// resolution: Z^2 / (f b) = 1.56^2 / (554 * 0.3) = 15 mm per pixel of disparity, and the
-// hole axis is 40 deg off the line of sight, so a disparity error of 0.02 px moves the tip
-// 0.2 mm off the axis. At 0.1 px of bolt noise (0.01 px on the hole) 83 of 100 trials end
-// within 0.3 mm and 0.5 deg (issue 7 asks 99). ViSP's adaptive gain raises the gain at
-// small errors, which passes more noise at the end; a constant gain of ~1/s did best in
-// `linework tune-vf` (docs/images/tune_vf_summary.png).
+// ## Settle (settle_error_px > 0, the default)
+//
+// The servo loop above averages the noise only over its closed-loop time constant (about
+// 80 frames at lambda = 1/s and 40 Hz), and the stereo depth is coarse: Z^2 / (f b) =
+// 1.56^2 / (554 * 0.3) = 15 mm per pixel of disparity, so 0.1 px of noise per coordinate
+// and frame is ~2 mm of depth per frame, and the hole axis is 40 deg off the line of sight.
+// Once near the goal the scene is static, so the information grows with the frames: when
+// the servo's controllable error is under max(settle_start_px, tolerance_px) for
+// hold_frames frames the arm holds (zero twist: the commanded pose stays) and:
+//
+//   1. settle_wait_frames frames are ignored (latency, joint servos settling);
+//   2. the features (the 8 reprojected coordinates s and the two triangulated points) are
+//      accumulated: weighted sums of s, s s^T, T and B, weight n (frames);
+//   3. every settle_batch_frames frames: m = mean of s, the tail goal at L = |B_m - T_m|
+//      (the length of the averaged points: the mean of per-frame |B - T| is biased up by
+//      the depth noise), e = m - s*, J at the averaged points, the controllable error
+//      J J+ e and its standard error SE = sqrt(tr(D P C P^T D) / 8 / n) (C the per-frame
+//      covariance of s from the sums, P = J J+, D the pixel scale): RMS px like error_px;
+//   4. if SE <= settle_error_px and |J J+ e| < tolerance_px: the last correction
+//      d = -J+ e is commanded, settle_wait_frames pass, kAligned. Else if the error is
+//      significant (> 2 SE) or SE is reached: the correction d = -J+ e (a displacement of
+//      the tip frame, m and rad) is commanded over the fewest frames that respect
+//      max_velocity_mps and max_angular_velocity_radps, then step 1. Else: step 2.
+//
+// A correction does not discard the frames averaged so far: they are shifted by its
+// predicted image change a = J d (sums: s += a, s s^T and T, B accordingly; |d| is small,
+// so the linear prediction is exact to ~|d|^2 / Z), and, as a Kalman filter's time update
+// with a process noise of (0.1 |a|)^2 (10 %: the mount's 1 deg, the calibration's ~1.4 %
+// and the joint zeros' ~1 % error of the executed motion, with margin) against the
+// per-frame variance, their weight shrinks: n <- n / (1 + n q / var). The commanded pose
+// moves exactly by d in the model (PoseStreamer integrates from the last command).
+// A lost frame in the settle phase is not averaged (max_lost_frames applies as in the
+// servo phase); timeouts count the whole run.
+//
+// Accuracy (bench/servo_move_vf_bench.cpp, sim/perturbations/movevf.yaml, 0.1 px per bolt
+// coordinate and frame, 0.01 px on the hole): the per-frame controllable error is
+// ~0.085 px RMS, so SE 0.004 px takes ~450 frames (11 s at 40 Hz). What remains is mostly
+// Find's hole: with noise-free bolt points the end point is within 0.25 mm (p99) of the
+// axis and 0.47 deg (p99) of its direction, from the hole's 0.01 px (0.2 mm of depth,
+// which also tilts the measured axis over its 7 cm) and the tracker-like 0.119 deg per
+// axis (sim/servo_features.hpp). With settle_error_px = 0 the loop stops at the servo
+// stop test as before (83 of 100 within 0.3 mm and 0.5 deg at 0.015 px).
 //
 // Why this beats the arm's model and the mount calibration: the end point is where the
 // TRUE cameras see the bolt points on the pixels of the hole axis; the kinematics and
@@ -82,6 +115,7 @@
 // Loop (one iteration per call of wait_next_period = one camera frame = the streamer's
 // period): measure; a frame without features commands a zero twist and counts as lost
 // (max_lost_frames in a row: hold, kFeaturesLost); compute e, stop test, u; command; wait.
+// The settle phase runs in the same loop (one frame per call; a correction takes >= 1).
 // Every stop (aligned, timeout, lost, refused, stopped) calls streamer.hold().
 #pragma once
 
@@ -125,6 +159,17 @@ struct MoveVFRequest {
   double max_velocity_mps = 0.02;
   double max_angular_velocity_radps = 0.1745;
   int max_lost_frames = 5;  ///< Consecutive frames without features before stopping.
+  /// Settle phase (file comment, "Settle"): after the stop test above the arm holds and
+  /// the features are averaged; aligned when the standard error of the averaged
+  /// controllable error is at most settle_error_px and the averaged controllable error is
+  /// under tolerance_px. 0: no settle phase (aligned at the stop test, as before).
+  double settle_error_px = 0.004;
+  /// The servo phase hands over to the settle phase when its controllable error is under
+  /// max(settle_start_px, tolerance_px) for hold_frames frames (settle phase only).
+  double settle_start_px = 0.1;
+  int settle_batch_frames = 20;  ///< Frames averaged between two decisions, >= 2.
+  /// Frames ignored after each commanded correction (latency + joint servo settling), >= 0.
+  int settle_wait_frames = 5;
 };
 
 enum class MoveVFStatus {
@@ -142,7 +187,10 @@ struct MoveVFSample {
   double t_s = 0.0;
   double error_px = 0.0;  ///< RMS over the 8 image coordinates (2 points x 2 cameras x u,v).
   double controllable_error_px = 0.0;  ///< The same of J J+ e (see the file comment).
-  double lambda = 0.0;                 ///< Gain used, 1/s.
+  double lambda = 0.0;                 ///< Gain used, 1/s (0 in the settle phase).
+  /// Settle phase only (else 0): the standard error of the averaged controllable error, px.
+  double standard_error_px = 0.0;
+  bool settling = false;  ///< A settle-phase decision (one per batch), not a servo frame.
 };
 
 struct MoveVFSummary {
@@ -153,6 +201,10 @@ struct MoveVFSummary {
   double final_error_px = 0.0;
   double final_controllable_error_px = 0.0;  ///< What the stop test compares, px.
   int lost_frames = 0;
+  double settle_start_s = -1.0;          ///< When the settle phase began; -1: it did not.
+  int settle_frames = 0;                 ///< Frames averaged in the settle phase.
+  int settle_corrections = 0;            ///< Corrections commanded in the settle phase.
+  double final_standard_error_px = 0.0;  ///< Of the averaged controllable error (settle), px.
   std::vector<MoveVFSample> history;
   bool ok() const { return status == MoveVFStatus::kAligned; }
   std::string report() const;  ///< One line.

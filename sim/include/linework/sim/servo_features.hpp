@@ -46,6 +46,20 @@
 // built from a true direction in that space miss the true axis by ~0.3 mm at 2 cm (the
 // first version did that). A tracker running on the believed calibration is distorted
 // the same way as the triangulated points.
+//
+// This is a BETTER hole measurement than the present Find of `linework run`. MoveVF puts the
+// tip on its input's axis in the believed stereo space and cancels every mount,
+// calibration and kinematic error, but not an error of its input. Measured on the InsertBolt
+// run, 100 trials from seed 1, as MoveVF's true_input_* figures (the run's T_left_hole
+// against this function without noise): Find's centre, detected in rendered images of the
+// 6 x 4.6 px rim at 1.56 m, is 2.2 mm off on average (max 6.0). Most of that is along the
+// line of sight: +1.3 +- 2.0 mm, a disparity error of -0.09 +- 0.13 px. Across it the error
+// is 0.7 mm, from a bias of ~0.25 px of both detected centres. Its axis, the Environment
+// DB's (Auto Find has no tracked pose), is 1.2 deg off. MoveVF then ends 1.6 mm off the
+// axis and the standoff is 19.0 mm, correlated at -0.99 with the depth error. With this
+// function's noise-free output as input instead it ends 0.05 mm off (max 0.2) and the
+// standoff is 20.0 +- 0.13 mm. So the bench figures of MoveVF at the defaults below predict
+// the run only once Find measures as well as position_sigma_px says.
 #pragma once
 
 #include <Eigen/Geometry>

@@ -20,6 +20,21 @@
 //   movevf.dat, movefc.dat, plot_movevf.png, plot_movefc.png                 (servo)
 // Pictures and servo data are made for the first trial only.
 //
+// ## Recording (--record REC_DIR)
+//
+// RunOptions::record_dir records the run as a Linework dataset (datasets/FORMAT.md; what
+// it holds: system.hpp, "Recording"): one frame per stereo frame Find grabbed, with the
+// simulation's truth, the robot state and Find's estimate in REC_DIR/estimates, so that
+//   linework eval REC_DIR --estimates REC_DIR/estimates --out EVAL
+// gives Find's error against the true hole centre (points: error_mm = report.json's
+// Find error_mm before its rounding to 1 um), and `linework replay REC_DIR --find <hole>`
+// runs Find again on the recorded images. MoveVF works on projected image points, not
+// images: they go to REC_DIR/movevf/points.csv. checkRecordDir() refuses, before anything
+// runs: a recording with trials (one recording is one run: record a trial with its
+// --seed), a folder that already holds a dataset or an unfinished recording, and a folder
+// that cannot be written. report.json then has "record": {dir, frames, rejected,
+// movevf_samples, ok, error}.
+//
 // Key figures (results of the agents, physical units in the names):
 //   Find    error_mm (found centre against the true hole centre), sigma_mm
 //   MoveP   true_tip_error_mm, true_tip_error_deg (true tip against the commanded pose on
@@ -43,26 +58,47 @@ struct RunOptions {
   std::string sheet;    ///< .../TaskOrder_<Task>.txt
   int trials = 0;       ///< 0: one run (no distributions); N: N runs, seeds seed..seed+N-1.
   double task_timeout_s = 1800.0;
+  std::string record_dir;  ///< "" = no recording (file comment).
 };
 
 struct TrialOutcome {
   std::uint64_t seed = 0;
   tasks::TaskReport report;
   std::string perturbation_file;
+  /// "" when the simulation's truth agrees with the task's success; else why not (see
+  /// truthCheck). A trial succeeds when its task succeeded and this is "".
+  std::string truth_failure;
+  bool succeeded() const {
+    return report.status == tasks::TaskStatus::Succeeded && truth_failure.empty();
+  }
 };
+
+/// The simulation's check of a succeeded task, beyond what the controller believes: every
+/// MoveFC that reported success must have the bolt's tip truly inside the bore by at least
+/// half the depth it reached by the model (true_depth_mm >= model_depth_mm / 2; the true
+/// depth differs from the model's by the entry-plane error, a few mm, when it is in).
+/// A MoveFC pushed into the air beside a wrongly found hole feels no force either, and
+/// only the truth tells it from a clean insertion. Returns "" or the reason.
+std::string truthCheck(const tasks::TaskReport& report);
 
 struct RunOutcome {
   std::vector<TrialOutcome> trials;
   double success_rate = 0.0;
-  bool success = false;  ///< Every trial succeeded.
+  bool success = false;  ///< Every trial succeeded (TrialOutcome::succeeded).
   std::string report_file;
   std::string strip_file;  ///< "" when no pictures.
   std::vector<std::string> plots;
+  RecordingInfo recording;  ///< dir "" without --record.
 };
 
 /// The sheet typed and checked as the TaskPlanner will (diagnostics not thrown). A sheet
 /// not named TaskOrder_<Task>.txt gets an error at the file.
 tasks::CommandTable checkSheet(const SystemConfig& config, const std::string& sheet);
+
+/// The --record checks (file comment): throws std::invalid_argument with the reason, e.g.
+/// "--record R: already holds a dataset (R/dataset.yaml); record into a new folder".
+/// Creates the folder when it does not exist (to know that it can be written).
+void checkRecordDir(const std::string& record_dir, int trials);
 
 /// Runs the task (file comment). Throws models::ParseError for a bad sheet or perturbation
 /// spec (nothing runs), std::invalid_argument for bad options.

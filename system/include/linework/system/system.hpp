@@ -10,10 +10,12 @@
 //                         the CLI is its main loop; no agent process hosts it).
 //   TaskPlanner           TaskInstruction/<Task>: TpMakeCommandTable on the Task knowledge
 //                         DB's TaskOrder_<Task>.txt, TpExecuteCommandTable through the bus
-//                         (agents::BusDispatcher with a HeartbeatMonitor; Wait runs here),
-//                         stops at the first failing line (named file:line); after each
-//                         command asks the CGDisplay for a picture. The result message
-//                         carries the whole task report (encodeTaskReport below).
+//                         (with a HeartbeatMonitor; Wait runs here), stops at the first
+//                         failing line (named file:line); after each command asks the
+//                         CGDisplay for a picture. The result message carries the whole
+//                         task report (encodeTaskReport below). While a task runs the
+//                         planner's main loop still answers the control commands below
+//                         (see "Task control"); a second TaskInstruction is rejected.
 //   TaskTeachingEditor    ListTasks -> the tasks of the Task knowledge DB;
 //                         CheckTask/<Task> -> the sheet's diagnostics (file:line:column).
 //   MotionPlanner         MoveP (the sheet's command; TrajectoryMoveP is the paper's name,
@@ -32,6 +34,57 @@
 //                         MotionPlanner and ArmController; publishes "tracked_pose".
 //   CGDisplay             Snapshot/<name>: a picture of the simulated scene from a free
 //                         viewpoint near the bolt and the hole (sim::Renderer::renderView).
+//
+// ## Task control (TaskPlanner; any sender, e.g. `linework send 'Man-machineInterface/Pause'`)
+//
+// tasks::TaskPlanner runs the table on a worker thread; its bus requests are relayed to
+// the TaskPlanner's own thread, which owns the link (a ZeroMQ socket belongs to one
+// thread) and keeps handling messages between them. Pause acts between commands (the
+// command in flight finishes; a motion is not frozen halfway).
+//
+//   Pause    running: the next command waits. Idle: the next task starts paused (before
+//            its first command), which makes single-stepping deterministic.
+//   Resume   continue (idle: clears a pending Pause).
+//   Step     paused: run exactly one command and pause again; running: as Pause; idle:
+//            as Pause.
+//   Abort    cancel the command in flight (its agent gets Abort), run nothing more; the
+//            report is Aborted.
+//   Status   the state and the current line.
+//
+// Every reply is `TaskPlanner/<Command>/<what>/<state>[/task=T/index=I/commands=N/
+// name=C/line=L/where=F:L:C]` where <what> says what the command did ("pausing", "paused",
+// "resuming", "stepping", "aborting", "armed: the next task starts paused", "not running",
+// "status") and <state> is Idle, Running, Pausing (running; pauses after the command in
+// flight), or Paused; index is the 1-based command in flight or, paused, the next to run;
+// line and where are its place in the sheet. Idle has no further fields. Abort's reply
+// gives the state as the Abort found it.
+//
+// ## Recording (SystemConfig::record; `linework run --record DIR`)
+//
+// With record.dir set, the host of the hardware agents records a Linework dataset
+// (datasets/FORMAT.md) through datasets::Recorder:
+//   - one frame per stereo frame the VisionSystem grabs for Find: the left and right
+//     images, the joints of the Robot DB (platform, then arm; the measured values the
+//     ArmController and VehicleController reported), T_world_tool = FK of them at the
+//     TCP (believed), the calibration the vision system uses (the nominal one);
+//   - ground truth of that frame from the simulation: T_world_x of stereo_left (the
+//     rendered left camera, with its mount error), every Environment DB object and
+//     feature, the TCP and the bolt tip; the point <hole> = the true hole centre;
+//   - Find's estimate in estimates/: the point <hole> (ref world, with its covariance)
+//     and the pose <hole> (ref world: the found centre, the axis of the Environment DB),
+//     so `linework eval DIR --estimates DIR/estimates` gives Find's error_mm again and
+//     `linework replay DIR --find <hole>` re-runs Find on the recorded images.
+// MoveVF servoes on image points that the simulation projects (sim::SimBoltFeatures),
+// not on rendered images, so it adds no dataset frame: what exists is recorded in
+// DIR/movevf/points.csv (not part of the dataset format): per measurement
+//   move,t_s,frame,stamp_s,status,tip_left_u,tip_left_v,tail_left_u,tail_left_v,
+//   tip_right_u,tip_right_v,tail_right_u,tail_right_v,true_tip_x,true_tip_y,true_tip_z,
+//   true_hole_x,true_hole_y,true_hole_z
+// (px of the distorted images; true positions in the world, m; move = 1, 2, ... per MoveVF).
+// Two frames with the same simulation time (two Finds with nothing moving between) get
+// stamps 1 us apart (the format needs strictly increasing stamps). A frame the format
+// refuses is counted and skipped; a write failure stops the recording (the task goes on);
+// AgentHost::recording() says what happened.
 //
 // ControlMoveP carries the planned move's parameters (instruction frame, T_frame_target,
 // the paper's speeds, and the planner's T_base_goal), not its samples: the trajectory is a
@@ -55,7 +108,7 @@
 // processes (`linework agent NAME[,NAME...] --config system.yaml`): tcp on loopback by
 // default; the process that hosts the TaskPlanner binds the broker (so the planner's
 // heartbeat monitor outlives any agent it watches); optional CURVE keys. A request to an
-// agent whose heartbeats stop ends within misses * period (3 x 0.1 s by default) and the
+// agent whose heartbeats stop ends within misses * period (3 x 0.25 s by default) and the
 // task stops at that line naming the agent.
 #pragma once
 
@@ -88,7 +141,9 @@ struct SystemConfig {
 
   agents::BusEndpoints endpoints;  ///< Default inproc.
   agents::BusSecurity security;    ///< Broker keys and this process's client keys.
-  double heartbeat_period_s = 0.1;
+  /// 0.25 s: a busy two-core machine can starve a thread for a few tenths of a second,
+  /// and a lost agent is still noticed within 0.75 s.
+  double heartbeat_period_s = 0.25;
   int heartbeat_misses = 3;
   /// How long the TaskPlanner waits for the heartbeats of a table's agents before it
   /// fails the task "agent X is not running".
@@ -102,6 +157,14 @@ struct SystemConfig {
   std::string out_dir;
   bool pictures = true;
 
+  /// Recording of the run (file comment, "Recording"); dir "" = none. Not read from
+  /// system.yaml.
+  struct Record {
+    std::string dir;
+    std::string object;       ///< Default object of the estimates (the Find target).
+    std::string description;  ///< Into dataset.yaml.
+  } record;
+
   /// Reads a system.yaml. Throws models::ParseError "file:line:column: message" for an
   /// unknown key, a wrong type, a bad transport or port. Relative paths in the file are
   /// taken as they are (relative to the working directory, like the CLI's).
@@ -112,6 +175,16 @@ struct SystemConfig {
 struct RunTruth {
   std::string perturbation_yaml;  ///< sim::toYaml of the draw.
   std::string description;        ///< sim::describe.
+};
+
+/// What a recording holds (AgentHost::recording()).
+struct RecordingInfo {
+  std::string dir;  ///< "" when not recording.
+  std::int64_t frames = 0;
+  std::int64_t rejected = 0;        ///< Frames the format refused (not written).
+  std::int64_t movevf_samples = 0;  ///< Lines of movevf/points.csv.
+  bool ok = true;                   ///< No write failure, closed properly.
+  std::string error;                ///< The last problem ("" when none).
 };
 
 struct BrokerInfo {
@@ -125,7 +198,7 @@ class AgentHost {
   /// Starts `names` (each from agentNames(), except Man-machineInterface, which the CLI
   /// is). Throws std::invalid_argument for an unknown name, a hardware agent without the
   /// other three, or a bad config; models::ParseError for bad DB or perturbation files;
-  /// std::runtime_error when the broker cannot bind.
+  /// std::runtime_error when the broker cannot bind or the recording cannot be created.
   AgentHost(const SystemConfig& config, const std::vector<std::string>& names, bool host_broker,
             std::shared_ptr<agents::BusContext> context = nullptr);
   ~AgentHost();  ///< stop().
@@ -142,6 +215,8 @@ class AgentHost {
   std::pair<std::uint64_t, std::uint64_t> agentCounts(const std::string& name) const;
   /// The drawn truth (empty when this host has no hardware).
   RunTruth truth() const;
+  /// The recording (SystemConfig::record); final after stop(), which closes it.
+  RecordingInfo recording() const;
 
   struct Impl;
 

@@ -21,8 +21,31 @@
 //     epipolar residual, distance from the prior laterally and along the line of sight,
 //     the two coarse scores); the best pair whose fine fits both pass is used. This stereo
 //     test is what rejects the look-alikes near the hole (the crossarm's end, the held
-//     bolt's tip, the pin insulator). Either image failing gives kNotFound with both
-//     reasons.
+//     bolt's tip, the pin insulator).
+//  2b. Partly hidden hole (options.match_partly_hidden). At the robot's default state the
+//     held bolt's end is in view near the hole: in some draws it lies next to or over the
+//     hole in ONE image, the rim fit there fails (its patch holds the bolt's edge: the
+//     fitted ellipse collapses to 0.8 px or grows by > 20%) and no pair passes; this is not
+//     image noise (another capture of the static scene is the same). Then the patch around a
+//     hole accepted in one image (src; from the tried pairs, else the single-image
+//     detection) is matched into the other (dst): template T_k = I_src(c_src + k), compared
+//     with I_dst(c + A k), A the local map between the images induced by the face plane (the
+//     prior's normal through the pair's point); residuals beyond match_outlier_dn get no
+//     weight (Tukey), so the occluder drops out. Positions c in the epipolar band of c_src
+//     (depths within the prior's gate, +-2 px across) are ranked by matched - contradicted
+//     fractions of the hole's contrast energy e_k = (T_k - F)^2 (F the face level):
+//     matched where dst agrees, contradicted where dst shows the bare face where the template
+//     has the hole (a hidden part shows the occluder instead). Sub-pixel by a 0.2 then 0.05
+//     px grid; accepted when matched >= min_matched_fraction, contradicted <=
+//     max_contradicted_fraction, weighted RMS <= detection.max_model_rms_dn and the pair
+//     passes the stereo and prior gates of step 2. The dst centre's covariance is the src
+//     centre's (mapped by A) + the match's s^2 H^-1 + (0.25 px)^2: the bore seen through the
+//     hole is deeper than the rim and matches with ~0.2 px less disparity (measured on
+//     unhidden holes at 1.55 m). FindView::matched says which image was matched. Measured on
+//     the InsertBolt draws: the right centres of seeds 42 and 94 within 0.35 px of the truth
+//     (matched 0.67 and 0.42, contradicted 0.04); where the hole is hidden by more than about
+//     three quarters (seeds 7, 87) every position is refused (contradicted 0.12-0.45).
+//     Either image failing gives kNotFound with both reasons (and step 2b's).
 //  3. Conic bias correction. The centre of the image of a circle is not the image of its
 //     centre: for a circle of radius r at depth z seen at tilt theta the offset is of
 //     order f r^2 sin(theta) cos(theta) / z^2 (0.02-0.05 px for 9 mm at 1 m, f = 554;
@@ -139,6 +162,15 @@ struct FindOptions {
   double calibration_disparity_sigma_px = 2.0;
   /// Candidate pairs refined at most before giving up.
   int max_pairs_tried = 6;
+  /// Step 2b: when no pair passes, a hole accepted in one image is matched into the other.
+  bool match_partly_hidden = true;
+  /// Step 2b: residuals (grey levels) beyond which a pixel gets no weight in the match.
+  double match_outlier_dn = 12.0;
+  /// Step 2b: the least fraction of the hole's contrast energy the match must explain.
+  double min_matched_fraction = 0.25;
+  /// Step 2b: the largest fraction of the hole's contrast energy where the other image shows
+  /// the bare face (the hole is not there, rather than hidden).
+  double max_contradicted_fraction = 0.1;
   bool isValid(std::string* why = nullptr) const;
 };
 
@@ -154,6 +186,10 @@ struct FindView {
   Eigen::Vector2d reprojection_px =
       Eigen::Vector2d::Constant(std::numeric_limits<double>::quiet_NaN());
   ///< Projection of the found centre.
+  /// True when this image's centre was found by matching the other image's hole (step 2b);
+  /// detection then holds the predicted shape at the matched centre.
+  bool matched = false;
+  double matched_fraction = 0.0;  ///< Of the hole's contrast energy explained (step 2b).
 };
 
 struct FindSummary {
@@ -196,9 +232,10 @@ FindResult findHoleManual(const models::StereoRig& rig, const Eigen::Vector2d& p
 
 /// Writes a successful Find into the DB: the feature's world pose becomes
 /// result.hole_world.T_frame_obj (Environment::setWorldPose). When the DB refuses that
-/// (a drilled hole moved more than 10 mm off its face), the owning object is translated
-/// by the same displacement instead. Returns a sentence saying what was updated. Throws
-/// std::invalid_argument when the result is not ok.
+/// (a drilled hole moved more than 10 mm off its face), the owning object is moved
+/// rigidly instead, so that the hole's frame becomes T_frame_obj (its axis turns the
+/// object when the axis came from the object's tracked pose). Returns a sentence saying what was
+/// updated. Throws std::invalid_argument when the result is not ok.
 std::string updateEnvironment(models::Environment& scene, const std::string& feature,
                               const FindResult& result);
 

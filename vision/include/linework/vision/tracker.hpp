@@ -178,10 +178,27 @@ struct TrackDiagnostics {
   int klt_features = 0;   ///< KLT points used (all cameras).
   int depth_features = 0;
   int refine_samples = 0;  ///< Edge samples of the sub-pixel refinement (all cameras).
+  /// Model samples of the sub-pixel refinement that fell inside the images, with or
+  /// without an edge found (refine_samples / refine_candidates = the edge support).
+  int refine_candidates = 0;
   double projection_error_deg = std::numeric_limits<double>::quiet_NaN();
   double residual_px = std::numeric_limits<double>::quiet_NaN();
   bool reinitialised = false;  ///< The pose prior re-initialised this frame.
   std::string message;         ///< Why lost / invalid, or "ok".
+};
+
+/// Result of ModelTracker::searchImageShift.
+struct ImageShiftSearch {
+  bool ok = false;
+  std::string message;  ///< Why not ok.
+  /// Shift of the model's projection (both images) with the largest edge score, px.
+  Eigen::Vector2d shift_px = Eigen::Vector2d::Zero();
+  double score = 0;          ///< Mean normal gradient at the best shift (grey levels / px).
+  double score_at_zero = 0;  ///< The same without a shift.
+  int samples = 0;           ///< Model samples inside both images.
+  /// T_cam_obj turned about the left camera centre so that the model's image centroid
+  /// moves by shift_px (the input pose when not ok).
+  Eigen::Isometry3d T_cam_obj = Eigen::Isometry3d::Identity();
 };
 
 /// Where a lost tracker gets a pose from: called with the left image (and the last good
@@ -230,6 +247,17 @@ class ModelTracker {
   TrackedPose track(const models::StereoFrame& frame);
   /// Mono.
   TrackedPose track(const models::Image& image);
+
+  /// Exhaustive search of an image-plane shift of the model's projection at T_cam_obj
+  /// (stereo: the same shift in both images): the visible model edges are sampled every
+  /// sample_step_px, and the score of a shift is the mean over the samples of the
+  /// smoothed image gradient along each sample's projected normal at the shifted place
+  /// (Gaussian sigma 1.5 px, Sobel). Shifts on a 2 px grid within +-half_range_px, then
+  /// 1 px steps around the best. A coarse initialisation for a far-off prior (see
+  /// pose_refinement.hpp); does not change the tracker's state. Never throws.
+  ImageShiftSearch searchImageShift(const models::StereoFrame& frame,
+                                    const Eigen::Isometry3d& T_cam_obj, int half_range_px,
+                                    double sample_step_px = 3.0);
 
   const TrackDiagnostics& diagnostics() const;
   /// The last pose returned with kOk, if any.
