@@ -41,6 +41,15 @@ servo::MoveVFRequest acceptanceRequest() {
   return r;
 }
 
+/// Prints a trial's figures (MoveP's and MoveVF's end errors) and expects it aligned.
+void expectAligned(const vf::Trial& t) {
+  std::printf("[ figure   ] seed %llu: MoveP %.2f mm %.3f deg -> MoveVF %.4f mm %.4f deg; %s\n",
+              static_cast<unsigned long long>(t.seed), t.movep_axis_error_m * 1e3,
+              t.movep_angle_rad / kDeg, t.axis_error_m * 1e3, t.angle_rad / kDeg,
+              t.vf.report().c_str());
+  EXPECT_EQ(t.vf.status, servo::MoveVFStatus::kAligned) << t.vf.report() << lt::replay();
+}
+
 // Exactness: with the truth equal to the models and no noise the only errors left are the
 // joint servos' settling (micrometres) and the stop tolerance: 0.02 px ~ 0.08 mm is an
 // upper bound of the image of the remaining error, so the tip must be within 0.1 mm and
@@ -80,11 +89,7 @@ TEST(MoveVFSim, PerturbedRobotMountAndCalibrationAreCorrectedExactly) {
   for (int i = 0; i < n; ++i) {
     const vf::Trial t = vf::runTrial(sc, seed0 + i, r);
     ASSERT_TRUE(t.setup_ok) << t.message << lt::replay();
-    std::printf("[ figure   ] seed %llu: MoveP %.2f mm %.3f deg -> MoveVF %.4f mm %.4f deg; %s\n",
-                static_cast<unsigned long long>(t.seed), t.movep_axis_error_m * 1e3,
-                t.movep_angle_rad / kDeg, t.axis_error_m * 1e3, t.angle_rad / kDeg,
-                t.vf.report().c_str());
-    EXPECT_EQ(t.vf.status, servo::MoveVFStatus::kAligned) << t.vf.report() << lt::replay();
+    expectAligned(t);
     EXPECT_GE(t.movep_axis_error_m, 3e-3) << "MoveP alone is off by the model errors";
     EXPECT_LT(t.axis_error_m, 0.02e-3) << "seed " << t.seed << lt::replay();
     EXPECT_LT(t.angle_rad, 0.02 * kDeg) << "seed " << t.seed << lt::replay();
@@ -111,11 +116,7 @@ TEST(MoveVFSim, WithImageNoiseTheEndPointIsNoiseLimited) {
   for (int i = 0; i < n; ++i) {
     const vf::Trial t = vf::runTrial(sc, seed0 + i, r);
     ASSERT_TRUE(t.setup_ok) << t.message << lt::replay();
-    std::printf("[ figure   ] seed %llu: MoveP %.2f mm %.3f deg -> MoveVF %.4f mm %.4f deg; %s\n",
-                static_cast<unsigned long long>(t.seed), t.movep_axis_error_m * 1e3,
-                t.movep_angle_rad / kDeg, t.axis_error_m * 1e3, t.angle_rad / kDeg,
-                t.vf.report().c_str());
-    EXPECT_EQ(t.vf.status, servo::MoveVFStatus::kAligned) << t.vf.report() << lt::replay();
+    expectAligned(t);
     EXPECT_LE(t.vf.final_standard_error_px, r.settle_error_px) << t.vf.report();
     EXPECT_LT(t.axis_error_m, 0.5e-3) << "seed " << t.seed << lt::replay();
     EXPECT_LT(t.angle_rad, 0.7 * kDeg) << "seed " << t.seed << lt::replay();
