@@ -88,6 +88,13 @@ nlohmann::json stats(std::vector<double> v) {
   return j;
 }
 
+// A key result's text as a number; NaN when it is not one (a word, a list, empty).
+double asNumber(const std::string& v) {
+  char* end = nullptr;
+  const double d = std::strtod(v.c_str(), &end);
+  return !v.empty() && end && *end == '\0' ? d : std::numeric_limits<double>::quiet_NaN();
+}
+
 // The figures of one run, "Command.key" -> value (numbers only, last command of a name).
 std::map<std::string, double> figures(const tasks::TaskReport& r) {
   std::map<std::string, double> f;
@@ -95,22 +102,15 @@ std::map<std::string, double> figures(const tasks::TaskReport& r) {
     if (c.status != tasks::CommandStatus::Succeeded && c.status != tasks::CommandStatus::Failed)
       continue;
     f[c.command + ".duration_s"] = c.duration_s;
-    for (const auto& [k, v] : c.values) {
-      char* end = nullptr;
-      const double d = std::strtod(v.c_str(), &end);
-      if (!v.empty() && end && *end == '\0' && std::isfinite(d)) f[c.command + "." + k] = d;
-    }
+    for (const auto& [k, v] : c.values)
+      if (const double d = asNumber(v); std::isfinite(d)) f[c.command + "." + k] = d;
   }
   return f;
 }
 
 double resultValue(const tasks::CommandRecord& c, const std::string& key) {
-  for (const auto& [k, v] : c.values) {
-    if (k != key) continue;
-    char* end = nullptr;
-    const double d = std::strtod(v.c_str(), &end);
-    return !v.empty() && end && *end == '\0' ? d : std::numeric_limits<double>::quiet_NaN();
-  }
+  for (const auto& [k, v] : c.values)
+    if (k == key) return asNumber(v);
   return std::numeric_limits<double>::quiet_NaN();
 }
 
