@@ -7,8 +7,13 @@
 //     true hole axis and 0.5 deg of its direction), MoveP's error, time to converge.
 //
 //   build/.../bench/servo_move_vf_bench [trials] [bolt_sigma_px] [hole_sigma_px] [tolerance_px]
+//       [settle_error_px] [settle_start_px]
 //       [--benchmark_filter=...]
-// Run from the source tree.
+// Run from the source tree. Diagnostics (environment): LINEWORK_BENCH_VERBOSE=1 prints every
+// trial with its MoveP standoff and roll and its end error split into the hole input's own
+// error (the measurement against the same without noise) and the rest;
+// LINEWORK_BENCH_SEED the first seed (1000); LINEWORK_BENCH_TIMEOUT_S MoveVF's timeout
+// (30 s); LINEWORK_BENCH_HOLE_ROT_DEG the hole's orientation error per axis.
 #include <benchmark/benchmark.h>
 
 #include <algorithm>
@@ -40,6 +45,7 @@ servo::MoveVFRequest request() {
   r.tolerance_px = g_tolerance_px;
   r.hold_frames = 10;
   r.timeout_s = 30.0;
+  if (const char* v = std::getenv("LINEWORK_BENCH_TIMEOUT_S")) r.timeout_s = std::atof(v);
   return r;
 }
 
@@ -97,11 +103,13 @@ void acceptance(int n, double bolt_sigma, double hole_sigma) {
     sc.hole_rotation_sigma_rad = std::atof(rot) * M_PI / 180;
   int aligned = 0, ok = 0, movep_far = 0, setup_failed = 0;
   std::vector<double> mm, deg, movep_mm, t_conv, iter_ms, settle_s, settle_frames, corrections;
+  const int seed0 =
+      std::getenv("LINEWORK_BENCH_SEED") ? std::atoi(std::getenv("LINEWORK_BENCH_SEED")) : 1000;
   for (int i = 0; i < n; ++i) {
-    const vf::Trial t = vf::runTrial(sc, 1000 + i, request());
+    const vf::Trial t = vf::runTrial(sc, seed0 + i, request());
     if (!t.setup_ok) {
       ++setup_failed;
-      std::printf("seed %d: set-up failed: %s\n", 1000 + i, t.message.c_str());
+      std::printf("seed %d: set-up failed: %s\n", seed0 + i, t.message.c_str());
       continue;
     }
     movep_mm.push_back(t.movep_axis_error_m * 1e3);
@@ -120,9 +128,25 @@ void acceptance(int n, double bolt_sigma, double hole_sigma) {
       settle_frames.push_back(t.vf.settle_frames);
       corrections.push_back(t.vf.settle_corrections);
     }
-    if (!good || std::getenv("LINEWORK_BENCH_VERBOSE"))
-      std::printf("seed %d: %.3f mm, %.3f deg; %s\n", 1000 + i, t.axis_error_m * 1e3,
+    if (!good || std::getenv("LINEWORK_BENCH_VERBOSE")) {
+      std::printf("seed %d: %.3f mm, %.3f deg; %s\n", seed0 + i, t.axis_error_m * 1e3,
                   t.angle_rad * 180 / M_PI, t.vf.report().c_str());
+      // The input's own share: the hole measurement's goal offset and axis direction
+      // against the exact (noise-free) measurement, next to the final tip offset and bolt
+      // direction against the true axis (hole frame x, y; mm and deg).
+      const Eigen::Vector2d dt = (t.tip_offset_m - t.hole_goal_offset_m) * 1e3;
+      const Eigen::Vector2d da = (t.bolt_dir - t.hole_axis_dir) * 180 / M_PI;
+      std::printf(
+          "  MoveP standoff %.0f mm roll %.0f deg; hole input %.3f mm %.3f deg; tip (%.3f, "
+          "%.3f) mm = input (%.3f, %.3f) + rest (%.3f, %.3f) [%.3f]; dir (%.3f, %.3f) deg = "
+          "input (%.3f, %.3f) + rest (%.3f, %.3f) [%.3f]\n",
+          t.movep_standoff_m * 1e3, t.movep_roll_rad * 180 / M_PI, t.hole_axis_error_m * 1e3,
+          t.hole_angle_rad * 180 / M_PI, t.tip_offset_m.x() * 1e3, t.tip_offset_m.y() * 1e3,
+          t.hole_goal_offset_m.x() * 1e3, t.hole_goal_offset_m.y() * 1e3, dt.x(), dt.y(), dt.norm(),
+          t.bolt_dir.x() * 180 / M_PI, t.bolt_dir.y() * 180 / M_PI,
+          t.hole_axis_dir.x() * 180 / M_PI, t.hole_axis_dir.y() * 180 / M_PI, da.x(), da.y(),
+          da.norm());
+    }
   }
   const auto mean = [](const std::vector<double>& v) {
     return v.empty() ? NAN : std::accumulate(v.begin(), v.end(), 0.0) / v.size();

@@ -9,6 +9,7 @@
 //      true cameras + noise, triangulated with the believed rig, tracker-like axis error);
 //   3. MoveP to approachPose(standoff) of that hole, placed in the world with the NOMINAL
 //      camera pose (Robot DB kinematics and mount): where the arm's model puts the bolt;
+//      free roll about the hole axis, the standoff as Scenario::movep_standoff_m says;
 //   4. MoveVF from there (PoseStreamer on "bolt_tip", one camera frame per period,
 //      sim::SimBoltFeatures with noise and latency);
 //   5. ground truth after each step: the true tip against the true hole axis.
@@ -47,10 +48,24 @@ struct Scenario {
   double hole_sigma_px = 0.02;    ///< The entry centre's pixels, once (Find).
   double hole_rotation_sigma_rad = 0.119 * M_PI / 180.0;  ///< Per component.
   double tail_offset_m = 0.05;
-  /// MoveP's standoff before the entry. 5 cm, not the 2 cm of the final approach: with
-  /// the mount 1 deg off, MoveP's target is off by ~3 cm (1.56 m * 1 deg = 27 mm), along the
-  /// axis too, and at 2 cm the bolt would hit the crossarm.
-  double movep_standoff_m = 0.05;
+  /// MoveP's standoff before the entry: the largest of movep_standoff_m,
+  /// movep_standoff_m - 1 cm, ... down to movep_min_standoff_m that MoveP plans (free roll
+  /// about the hole axis: the bolt is axisymmetric) with a joint-limit margin of at least
+  /// movep_min_margin (MovePPlan::joint_margin). Why a large standoff: with the mount 1 deg
+  /// off, MoveP's target is off by ~3 cm (1.56 m * 1 deg = 27 mm), along the axis too:
+  /// over seeds 1000..1099 of movevf.yaml the target at a 5 cm standoff lies 49.7 mm before
+  /// the true entry on average, 129 mm at most and 1.2 mm BEHIND it at worst (seeds 1025,
+  /// 1087; 1092: 2.9 mm before it), so at 5 cm the bolt hit the crossarm in 2 of 100 trials
+  /// (MoveP "not settled"). Why fall back: the folded elbow (joint_3 60 of 65 deg at the
+  /// ready pose) folds further as the tip is pulled back towards the arm, and a target
+  /// that the error puts far before the hole is beyond joint_3's limit at 5 cm already
+  /// (seed 1051; no roll helps there: the roll moves joint_6, and joint_1..5 only through
+  /// the orientation's slerp); such a target is far from the crossarm, so a smaller
+  /// standoff is safe for it. The margin: 0.008 of joint_3's 125 deg is 1 deg (the joint
+  /// zeros are off by 0.5 deg per joint in movevf.yaml).
+  double movep_standoff_m = 0.08;
+  double movep_min_standoff_m = 0.02;
+  double movep_min_margin = 0.008;
   /// Added to MoveP's target in the hole frame (tests: a known start error).
   Eigen::Vector3d movep_offset_m = Eigen::Vector3d::Zero();
   /// Frames without features from this frame on (tests of a lost bolt); -1: never.
@@ -77,6 +92,18 @@ struct Trial {
   std::string message;              ///< Why the set-up failed (Find, MoveP), when !setup_ok.
   double movep_axis_error_m = NAN;  ///< True tip's distance from the true hole axis after MoveP.
   double movep_angle_rad = NAN;     ///< True bolt axis against the true hole axis.
+  double movep_standoff_m = NAN;    ///< The standoff MoveP was sent to (Scenario).
+  double movep_along_m =
+      NAN;  ///< True tip along the true hole axis after MoveP (< 0: before the entry).
+  double movep_roll_rad = 0.0;  ///< The roll it took (MovePPlan::roll_rad).
+  /// The hole measurement's own error (against the same measurement without noise, i.e.
+  /// the true hole in the believed stereo space): its goal point's distance from the
+  /// exact axis and its axis' angle; and the same as 2-D vectors in the exact hole frame.
+  double hole_axis_error_m = NAN, hole_angle_rad = NAN;
+  Eigen::Vector2d hole_goal_offset_m = Eigen::Vector2d::Zero(),
+                  hole_axis_dir = Eigen::Vector2d::Zero();
+  /// The final tip offset from the true axis and the bolt direction, in the true hole frame.
+  Eigen::Vector2d tip_offset_m = Eigen::Vector2d::Zero(), bolt_dir = Eigen::Vector2d::Zero();
   servo::MoveVFSummary vf;
   double axis_error_m = NAN;  ///< After MoveVF.
   double angle_rad = NAN;
@@ -119,6 +146,20 @@ inline Trial runTrial(const Scenario& sc, std::uint64_t seed, servo::MoveVFReque
     t.message = hole.message;
     return t;
   }
+  {
+    // The same without noise: the true hole as the believed rig sees it, the reference
+    // for the input's own error (what MoveVF cannot remove).
+    sim::HoleMeasurementOptions exact = hopt;
+    exact.position_sigma_px = 0.0;
+    exact.rotation_sigma_rad = 0.0;
+    const sim::HoleMeasurement h0 = sim::measureHoleForServo(world, setup, sc.hole, exact);
+    const Eigen::Isometry3d T_exact_hole = h0.T_left_hole.inverse() * hole.T_left_hole;
+    const Eigen::Vector3d goal = T_exact_hole * Eigen::Vector3d(0, 0, -request.approach_m);
+    t.hole_axis_error_m = goal.head<2>().norm();
+    t.hole_angle_rad = std::acos(std::clamp(T_exact_hole.linear()(2, 2), -1.0, 1.0));
+    t.hole_goal_offset_m = goal.head<2>();
+    t.hole_axis_dir = T_exact_hole.linear().col(2).head<2>();
+  }
   // 3. MoveP with the believed camera pose.
   const models::Kinematics kin(sc.robot);
   const Eigen::VectorXd q_platform = kin.platformPositions(sc.robot.state);
@@ -129,12 +170,27 @@ inline Trial runTrial(const Scenario& sc, std::uint64_t seed, servo::MoveVFReque
   const servo::MoveP move_p(sc.robot, sc.scene);
   servo::MovePRequest mp;
   mp.instruction_frame = "world";
-  mp.T_frame_target = T_world_left * hole.T_left_hole * Eigen::Translation3d(sc.movep_offset_m) *
-                      servo::approachPose(sc.movep_standoff_m);
   mp.robot_frame = "bolt_tip";
   mp.motion = {5.0, 10.0, 100.0};
   mp.q_platform = q_platform;
-  const servo::MovePSummary mps = move_p.run(mp, controller, [&world] {
+  mp.free_roll.enabled = true;
+  servo::MovePPlan plan;
+  for (double standoff = sc.movep_standoff_m; standoff >= sc.movep_min_standoff_m - 1e-9;
+       standoff -= 0.01) {
+    mp.T_frame_target = T_world_left * hole.T_left_hole * Eigen::Translation3d(sc.movep_offset_m) *
+                        servo::approachPose(standoff);
+    servo::MovePPlan p = move_p.plan(mp, controller);
+    const bool enough = p.ok() && p.joint_margin >= sc.movep_min_margin;
+    // Kept: the first that is enough, else the most margin, else the first refusal.
+    if (std::isnan(t.movep_standoff_m) || enough ||
+        (p.ok() && (!plan.ok() || p.joint_margin > plan.joint_margin))) {
+      plan = std::move(p);
+      t.movep_standoff_m = standoff;
+    }
+    if (enough) break;
+  }
+  t.movep_roll_rad = plan.roll_rad;
+  const servo::MovePSummary mps = move_p.execute(plan, controller, [&world] {
     world.step(10);
     return true;
   });
@@ -145,6 +201,7 @@ inline Trial runTrial(const Scenario& sc, std::uint64_t seed, servo::MoveVFReque
   const AxisError e0 = axisError(world, sc.hole);
   t.movep_axis_error_m = e0.axis_m;
   t.movep_angle_rad = e0.angle_rad;
+  t.movep_along_m = e0.along_m;
 
   // 4. MoveVF.
   servo::PoseStreamerOptions so;
@@ -192,6 +249,12 @@ inline Trial runTrial(const Scenario& sc, std::uint64_t seed, servo::MoveVFReque
   const Eigen::Vector3d tip_at_stop = world.trueWorldPose("bolt_tip").translation();
   world.step(200);
   t.stop_drift_m = (world.trueWorldPose("bolt_tip").translation() - tip_at_stop).norm();
+  {
+    const Eigen::Isometry3d T_hole_tip =
+        world.trueWorldPose(sc.hole).inverse() * world.trueWorldPose("bolt_tip");
+    t.tip_offset_m = T_hole_tip.translation().head<2>();
+    t.bolt_dir = T_hole_tip.linear().col(2).head<2>();
+  }
   const AxisError e1 = axisError(world, sc.hole);
   t.axis_error_m = e1.axis_m;
   t.angle_rad = e1.angle_rad;

@@ -4,6 +4,7 @@
 #include <cmath>
 #include <cstdio>
 #include <stdexcept>
+#include <vector>
 
 #include <linework/models/pose.hpp>
 #include <linework/servo/ik.hpp>
@@ -20,6 +21,13 @@ std::string describePose(const Eigen::Isometry3d& T) {
   std::snprintf(b, sizeof b, "(%.1f, %.1f, %.1f) mm, rpy (%.2f, %.2f, %.2f) deg", p.x(), p.y(),
                 p.z(), rpy.x(), rpy.y(), rpy.z());
   return b;
+}
+
+MovePPlan refused(std::string message) {
+  MovePPlan p;
+  p.status = MovePStatus::kRefused;
+  p.message = std::move(message);
+  return p;
 }
 
 }  // namespace
@@ -85,6 +93,53 @@ Eigen::Isometry3d MoveP::resolveTarget(const MovePRequest& request) const {
 }
 
 MovePPlan MoveP::plan(const MovePRequest& request, ArmController& controller) const {
+  if (!request.free_roll.enabled) return planFixed(request, controller, nullptr);
+  const MovePRequest::FreeRoll& fr = request.free_roll;
+  if (fr.samples < 1)
+    return refused("MoveP refused: free_roll.samples must be >= 1, got " +
+                   std::to_string(fr.samples));
+  if (!(fr.margin_tolerance >= 0.0) || !std::isfinite(fr.margin_tolerance))
+    return refused("MoveP refused: free_roll.margin_tolerance must be finite and >= 0");
+  // The rolls nearest the requested first: 0, +d, -d, +2d, ... (file comment).
+  const double d = 2.0 * M_PI / fr.samples;
+  MovePPlan first;
+  std::vector<MovePPlan> planned;  // in the order tried: nearest the requested roll first
+  double best_margin = -INFINITY;
+  for (int j = 0; j < fr.samples; ++j) {
+    const int m = (j + 1) / 2;
+    const double roll = j == 0 ? 0.0 : (j % 2 == 1 ? 1.0 : -1.0) * m * d;
+    MovePRequest r = request;
+    r.free_roll.enabled = false;
+    r.T_frame_target = request.T_frame_target * Eigen::AngleAxisd(roll, Eigen::Vector3d::UnitZ());
+    bool target_refused = false;
+    MovePPlan p = planFixed(r, controller, &target_refused);
+    p.roll_rad = roll;
+    // A refusal that no roll can change (the request, the arm): at once.
+    if (!p.ok() && !target_refused) return p;
+    if (j == 0) first = p;
+    if (p.ok()) {
+      best_margin = std::max(best_margin, p.joint_margin);
+      planned.push_back(std::move(p));
+    }
+  }
+  // The nearest the requested roll among those within margin_tolerance of the best.
+  for (MovePPlan& p : planned)
+    if (p.joint_margin >= best_margin - fr.margin_tolerance) return std::move(p);
+  char b[200];
+  std::snprintf(b, sizeof b,
+                "MoveP refused: no roll about the target's z axis is reachable (%d rolls, %g deg "
+                "apart); at the requested roll: ",
+                fr.samples, 360.0 / fr.samples);
+  const std::string prefix = "MoveP refused: ";
+  std::string reason = first.message;
+  if (reason.rfind(prefix, 0) == 0) reason = reason.substr(prefix.size());
+  first.message = b + reason;
+  first.roll_rad = 0.0;
+  return first;
+}
+
+MovePPlan MoveP::planFixed(const MovePRequest& request, ArmController& controller,
+                           bool* target_refused) const {
   MovePPlan plan;
   auto refuse = [&](const std::string& why) {
     plan.status = MovePStatus::kRefused;
@@ -112,6 +167,8 @@ MovePPlan MoveP::plan(const MovePRequest& request, ArmController& controller) co
   plan.T_base_start = kinematics_.fk(q_start, frame);
   const std::string target_text = "target of " + frame + " in " + request.instruction_frame +
                                   " (in the arm base: " + describePose(plan.T_base_goal) + ")";
+  // From here on a refusal is about this target (free_roll tries the other rolls).
+  if (target_refused) *target_refused = true;
 
   // The goal alone: outside the workspace is refused here with the target's name; a goal
   // that needs a joint beyond its limits is left to the path check, which names the joint.
@@ -146,6 +203,21 @@ MovePPlan MoveP::plan(const MovePRequest& request, ArmController& controller) co
           std::max(plan.peak_joint_speed_fraction,
                    std::abs(plan.joint_path.positions(i, k) - plan.joint_path.positions(i, k - 1)) /
                        dt / joints[i].velocity_limit);
+  // The joint-limit margin (file comment): the smallest distance of any sample to either
+  // limit, as a fraction of the joint's range.
+  plan.joint_margin = INFINITY;
+  for (int i = 0; i < controller.dof(); ++i) {
+    const double range = joints[i].position_upper - joints[i].position_lower;
+    if (!(range > 0.0) || !std::isfinite(range)) continue;
+    for (int k = 0; k < plan.joint_path.samples(); ++k) {
+      const double q = plan.joint_path.positions(i, k);
+      const double m = std::min(q - joints[i].position_lower, joints[i].position_upper - q) / range;
+      if (m < plan.joint_margin) {
+        plan.joint_margin = m;
+        plan.margin_joint = joints[i].name;
+      }
+    }
+  }
   plan.status = MovePStatus::kPlanned;
   return plan;
 }

@@ -119,22 +119,26 @@ HoleMeasurement measureHoleForServo(const World& world, const SimStereoCameraSet
   }
   std::mt19937_64 rng(options.seed);
   m.T_left_hole_true = T_world_left.inverse() * T_world_hole;
-  // The entry centre (noisy pixels) and an axis point axis_point_m before the entry
-  // (noise-free: the axis' error is the rotation error below), both triangulated.
-  Eigen::Vector3d p_b[2];
-  const Eigen::Vector3d p_world[2] = {T_world_hole.translation(),
-                                      T_world_hole * Eigen::Vector3d(0, 0, -options.axis_point_m)};
+  // The entry centre and an axis point axis_point_m before the entry, triangulated from
+  // their true pixels: the TRUE axis as the believed stereo geometry sees it. The position
+  // is the entry centre triangulated again from noisy pixels. The axis direction does not
+  // depend on that noise: Find takes it from the tracked crossarm's rotation, not from the
+  // line through the triangulated centre (the rotation error below is the tracker's).
+  Eigen::Vector3d p_b[3];
+  const Eigen::Vector3d p_world[3] = {T_world_hole.translation(),
+                                      T_world_hole * Eigen::Vector3d(0, 0, -options.axis_point_m),
+                                      T_world_hole.translation()};
   vision::TriangulationOptions topt;
   topt.compute_covariance = false;
-  for (int i = 0; i < 2; ++i) {
+  for (int i = 0; i < 3; ++i) {
     Eigen::Vector2d l, r;
     if (!projectTrue(setup, T_world_left, p_world[i], l, r)) {
       m.message = "measureHoleForServo: the " +
-                  std::string(i == 0 ? "entry centre" : "axis point") + " of " + hole +
+                  std::string(i == 1 ? "axis point" : "entry centre") + " of " + hole +
                   " is not in both images";
       return m;
     }
-    if (i == 0) {
+    if (i == 2) {
       for (Eigen::Vector2d* p : {&l, &r}) {
         const double nu = gaussian(rng), nv = gaussian(rng);
         *p += options.position_sigma_px * Eigen::Vector2d(nu, nv);
@@ -161,7 +165,7 @@ HoleMeasurement measureHoleForServo(const World& world, const SimStereoCameraSet
   const Eigen::Matrix3d E = angle > 0 ? Eigen::AngleAxisd(angle, rotvec / angle).toRotationMatrix()
                                       : Eigen::Matrix3d::Identity();
   m.T_left_hole.linear() = R_b * E;
-  m.T_left_hole.translation() = p_b[0];
+  m.T_left_hole.translation() = p_b[2];
   m.ok = true;
   return m;
 }

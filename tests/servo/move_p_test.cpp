@@ -199,6 +199,115 @@ TEST(MoveP, BadRequestsAreRefusedWithTheReason) {
               HasSubstr("3 platform joint positions for 2 platform joints"));
 }
 
+// free_roll (move_p.hpp, "A free roll"): the bolt is axisymmetric, so a target refused at
+// its requested roll because a joint would pass its limit is planned at another roll. Set
+// up: joint_6 turned to 385 of its 400 deg (roll 0 of approachPose is joint_6 0 or 360
+// deg here); a target rolled +60 deg needs joint_6 at 420 deg (the roll about the tool
+// axis is joint_6 alone: the bolt axis is the flange axis). With free_roll the planner takes a roll
+// that keeps every joint inside its limits over the whole path, and the bolt still ends on the hole
+// axis (the acceptance bounds).
+TEST(MovePSim, AFreeRollMakesATargetBeyondAJointLimitReachable) {
+  Rig rig;
+  ASSERT_TRUE(rig.controller.readNow());
+  Eigen::VectorXd q = rig.controller.measured().position;
+  q[5] = 385 * kDeg;
+  std::string why;
+  servo::JointMoveOptions slow;  // 45 deg/s: the simulated joint servo tracks it
+  slow.velocity_scale = 0.1;
+  ASSERT_TRUE(rig.controller.moveJoints(q, 0.01, &why, slow)) << why;
+  ASSERT_EQ(rig.controller.run(rig.wait(0.01)), servo::ControlStatus::kDone)
+      << rig.controller.lastError();
+
+  servo::MovePRequest r = approach(0.02, 60 * kDeg);
+  const servo::MovePPlan fixed = rig.move_p.plan(r, rig.controller);
+  std::printf("[ message  ] %s\n", fixed.message.c_str());
+  ASSERT_FALSE(fixed.ok());
+  // The IK keeps joint_6 inside its limit by flipping the wrist on the way: refused.
+  EXPECT_THAT(fixed.message, ::testing::StartsWith("MoveP refused: target of bolt_tip in "
+                                                   "Hole_RoadSide_CrossArm"));
+
+  r.free_roll.enabled = true;
+  const servo::MovePPlan p = rig.move_p.plan(r, rig.controller);
+  ASSERT_TRUE(p.ok()) << p.message;
+  std::printf("[ figure   ] roll %.1f deg, margin %.4f (%s)\n", p.roll_rad / kDeg, p.joint_margin,
+              p.margin_joint.c_str());
+  // 15 deg steps: -15 deg would end joint_6 at 405 deg; -30 deg ends it at 390 deg, margin
+  // 10 / 800 = 0.0125; -45 deg and beyond have more (the start's 385 deg caps it at
+  // 15 / 800 = 0.019), but -30 deg is within the 0.01 tolerance of that and nearer.
+  EXPECT_NEAR(p.roll_rad, -30 * kDeg, 1e-9);
+  EXPECT_EQ(p.margin_joint, "joint_6");
+  EXPECT_NEAR(p.joint_margin, 10.0 / 800.0, 1e-6);
+  // Every joint inside its limits on every sample, and the reported margin is the path's.
+  const auto& joints = rig.controller.joints();
+  double margin = INFINITY;
+  for (int i = 0; i < rig.controller.dof(); ++i)
+    for (int k = 0; k < p.joint_path.samples(); ++k) {
+      const double qi = p.joint_path.positions(i, k);
+      EXPECT_GE(qi, joints[i].position_lower) << joints[i].name << " sample " << k;
+      EXPECT_LE(qi, joints[i].position_upper) << joints[i].name << " sample " << k;
+      margin =
+          std::min(margin, std::min(qi - joints[i].position_lower, joints[i].position_upper - qi) /
+                               (joints[i].position_upper - joints[i].position_lower));
+    }
+  EXPECT_NEAR(p.joint_margin, margin, 1e-12);
+  EXPECT_GT(p.joint_margin, 0.0);
+  const servo::MovePSummary s = rig.move_p.execute(p, rig.controller, rig.wait(r.control_period_s));
+  ASSERT_EQ(s.status, servo::MovePStatus::kDone) << s.report();
+  // On the hole axis, 2 cm before the entry, at the requested roll plus the chosen one.
+  servo::MovePRequest taken = r;
+  taken.T_frame_target = servo::approachPose(0.02, 60 * kDeg + p.roll_rad);
+  double dp, dr;
+  trueError(rig.world, taken, dp, dr);
+  EXPECT_LT(dp, kAcceptPosition_m);
+  EXPECT_LT(dr, kAcceptRotation_rad);
+}
+
+// A target that needs no other roll keeps the requested one (rolls within the margin
+// tolerance of the best are equivalent; the nearest the requested is taken).
+TEST(MovePSim, AFreeRollKeepsTheRequestedRollWhenItIsAsGood) {
+  Rig rig;
+  servo::MovePRequest r = approach();
+  r.free_roll.enabled = true;
+  const servo::MovePPlan p = rig.move_p.plan(r, rig.controller);
+  ASSERT_TRUE(p.ok()) << p.message;
+  EXPECT_EQ(p.roll_rad, 0.0);
+  // The ready pose's joint_3 (60 of 65 deg, range 125 deg) sets the margin: 5 / 125.
+  EXPECT_EQ(p.margin_joint, "joint_3");
+  EXPECT_NEAR(p.joint_margin, 5.0 / 125.0, 1e-9);
+}
+
+// When no roll helps (the folded elbow's joint_3 limit, as in the test above) the refusal
+// says so and gives the requested roll's reason; a bad free_roll is refused with its field.
+TEST(MoveP, AFreeRollThatCannotHelpIsRefusedWithTheRequestedRollsReason) {
+  Rig rig;
+  servo::MovePRequest r = approach(0.30);
+  r.free_roll.enabled = true;
+  const servo::MovePSummary s = rig.move_p.run(r, rig.controller, rig.wait(0.01));
+  std::printf("[ message  ] %s\n", s.message.c_str());
+  EXPECT_EQ(s.status, servo::MovePStatus::kRefused);
+  EXPECT_THAT(s.message,
+              ::testing::StartsWith("MoveP refused: no roll about the target's z axis is "
+                                    "reachable (24 rolls, 15 deg apart); at the requested roll: "
+                                    "target of bolt_tip in Hole_RoadSide_CrossArm"));
+  EXPECT_THAT(s.message, HasSubstr("joint_3 would reach 65.0"));
+  EXPECT_EQ(s.tracking.periods, 0) << "nothing moved";
+  r = approach();
+  r.free_roll.enabled = true;
+  r.free_roll.samples = 0;
+  EXPECT_EQ(rig.move_p.plan(r, rig.controller).message,
+            "MoveP refused: free_roll.samples must be >= 1, got 0");
+  r.free_roll.samples = 24;
+  r.free_roll.margin_tolerance = -1;
+  EXPECT_EQ(rig.move_p.plan(r, rig.controller).message,
+            "MoveP refused: free_roll.margin_tolerance must be finite and >= 0");
+  // A refusal no roll can change (the request itself) is given as it is.
+  r = approach();
+  r.free_roll.enabled = true;
+  r.robot_frame = "no_frame";
+  EXPECT_EQ(rig.move_p.plan(r, rig.controller).message,
+            "MoveP refused: unknown robot frame 'no_frame'");
+}
+
 TEST(MoveP, TargetResolvesThroughTheEnvironmentAndThePlatform) {
   const servo::MoveP m(lw6(), scene());
   servo::MovePRequest r = approach();

@@ -50,6 +50,35 @@ void expectAligned(const vf::Trial& t) {
   EXPECT_EQ(t.vf.status, servo::MoveVFStatus::kAligned) << t.vf.report() << lt::replay();
 }
 
+// The simulated Find (sim::measureHoleForServo): the centre's pixel noise moves the
+// measured centre but not the axis, which Find takes from the tracked crossarm's rotation
+// (independent of the centre's detection). With the rotation error off, the axis of a
+// noisy measurement must equal the noise-free one to rounding (1e-12), while the centre
+// moves by about the depth noise: 0.5 px per coordinate is sqrt(2) 0.5 px of disparity,
+// 15 mm per px at 1.56 m, ~10 mm; more than 1 mm expected.
+TEST(MoveVFSim, TheHoleMeasurementsCentreNoiseDoesNotTiltItsAxis) {
+  const vf::Scenario sc = scenario("movevf");
+  const sim::Perturbation p = sim::drawPerturbation(*sc.spec, 7, sc.robot, sc.scene);
+  const sim::World world = sim::World::build(
+      sim::perturbRobot(sc.robot, p), sim::perturbEnvironment(sc.scene, p), sim::worldOptions(p));
+  const sim::SimStereoCameraSetup setup = sim::simCameraSetup(sc.rig, p, sc.robot.stereo->frame);
+  sim::HoleMeasurementOptions exact;
+  exact.position_sigma_px = 0.0;
+  exact.rotation_sigma_rad = 0.0;
+  sim::HoleMeasurementOptions noisy = exact;
+  noisy.position_sigma_px = 0.5;
+  const sim::HoleMeasurement a = sim::measureHoleForServo(world, setup, sc.hole, exact);
+  const sim::HoleMeasurement b = sim::measureHoleForServo(world, setup, sc.hole, noisy);
+  ASSERT_TRUE(a.ok && b.ok) << a.message << b.message;
+  EXPECT_LT((a.T_left_hole.linear() - b.T_left_hole.linear()).norm(), 1e-12);
+  EXPECT_GT((a.T_left_hole.translation() - b.T_left_hole.translation()).norm(), 1e-3);
+  const sim::HoleMeasurement missing =
+      sim::measureHoleForServo(world, setup, "Hole_Nowhere", exact);
+  EXPECT_FALSE(missing.ok);
+  EXPECT_THAT(missing.message, ::testing::HasSubstr("measureHoleForServo: "));
+  EXPECT_THAT(missing.message, ::testing::HasSubstr("Hole_Nowhere"));
+}
+
 // Exactness: with the truth equal to the models and no noise the only errors left are the
 // joint servos' settling (micrometres) and the stop tolerance: 0.02 px ~ 0.08 mm is an
 // upper bound of the image of the remaining error, so the tip must be within 0.1 mm and
@@ -158,6 +187,31 @@ TEST(MoveVFSim, TheSettlePhaseAveragesTheBoltNoise) {
     for (const servo::MoveVFSample& h : t.vf.history) decisions += h.settling;
     EXPECT_GE(decisions, t.vf.settle_frames / r.settle_batch_frames);
   }
+}
+
+// The set-up's MoveP (tune_vf_scenario.hpp, Scenario::movep_standoff_m): the largest
+// standoff of 8 .. 2 cm that MoveP plans with 1 deg of joint margin, free roll about the
+// hole axis. Seed 1025's believed hole lies 5.1 cm behind the true one along its axis: at
+// the former fixed 5 cm the bolt hit the crossarm (MoveP "not settled"); at 8 cm the true
+// tip stays before the entry (the crossarm face is the entry's plane, z = 0 of the hole
+// frame). Seed 1051's lies 7.9 cm before it: joint_3 would pass its limit at 5 cm,
+// so a smaller standoff is taken and reached. Both then align.
+TEST(MoveVFSim, TheSetUpTakesTheLargestStandoffTheArmReaches) {
+  const vf::Scenario sc = scenario("movevf");
+  const servo::MoveVFRequest r = acceptanceRequest();
+  const vf::Trial far = vf::runTrial(sc, 1025, r);
+  ASSERT_TRUE(far.setup_ok) << far.message;
+  EXPECT_EQ(far.movep_standoff_m, sc.movep_standoff_m);
+  // 8 cm - 5.1 cm = 2.9 cm before the face, less MoveP's own few mm: at least 1 cm.
+  EXPECT_LT(far.movep_along_m, -0.01) << "the bolt stays before the crossarm's face";
+  EXPECT_EQ(far.vf.status, servo::MoveVFStatus::kAligned) << far.vf.report();
+  const vf::Trial near = vf::runTrial(sc, 1051, r);
+  ASSERT_TRUE(near.setup_ok) << near.message;
+  std::printf("[ figure   ] seed 1051: MoveP standoff %.0f mm, roll %.0f deg\n",
+              near.movep_standoff_m * 1e3, near.movep_roll_rad / kDeg);
+  EXPECT_LT(near.movep_standoff_m, 0.05);
+  EXPECT_GE(near.movep_standoff_m, sc.movep_min_standoff_m);
+  EXPECT_EQ(near.vf.status, servo::MoveVFStatus::kAligned) << near.vf.report();
 }
 
 // Lost features in the settle phase stop the arm too: the bolt disappears at 10 s (the

@@ -36,6 +36,33 @@
 // on the same axis 60 mm behind the tip, so servoing it to T_hole_tip * T_tip_tool
 // is equivalent; the tip frame says what is meant directly, so it is the one to use.
 //
+// ## A free roll about the target's z axis (MovePRequest::free_roll)
+//
+// The bolt is axisymmetric, so the roll of the approach pose is the planner's choice. The
+// roll does not move the wrist centre of the goal (the bolt axis is the flange axis), but
+// it sets joint_4 and joint_6 at the goal and, through the slerp of the orientation, the
+// tool axis and so the wrist centre along the path: a target refused at one roll because
+// a joint (e.g. the folded joint_3, 60 of its 65 deg at the ready pose) would pass its
+// limit on the way can be reachable at another. With free_roll.enabled, plan() tries the
+// targets T_frame_target * Rz(phi_j), j = 0 .. N-1 (N = free_roll.samples), the rolls
+// phi_j = 0, +d, -d, +2d, ... (d = 360 deg / N, nearest the requested first, all in
+// (-180, 180]), plans each completely (every check above) and scores a plan by its
+// joint-limit margin
+//
+//   margin = min over the arm joints i and path samples k of
+//            min(q_ik - lower_i, upper_i - q_ik) / (upper_i - lower_i)
+//
+// (a fraction of each joint's range, so revolute and prismatic joints compare; the start
+// sample is included: the margin cannot be better than where the arm is). Rolls whose
+// margin is within free_roll.margin_tolerance of the best are equivalent and the one
+// nearest the requested roll is taken (so a target that was fine at the requested roll
+// keeps it unless another roll is clearly better; a large roll costs time at the paper's
+// angular velocity). The plan reports the roll and margin taken (MovePPlan::roll_rad,
+// joint_margin, margin_joint). When no roll can be planned the refusal says so and gives
+// the requested roll's reason: "MoveP refused: no roll about the target's z axis is
+// reachable (N rolls, d deg apart); at the requested roll: <reason>". Without free_roll
+// the margin and joint are reported too, roll_rad = 0.
+//
 // ## Checks (refused with the reason, nothing moves)
 //
 //  - the request: known instruction frame, known robot frame, valid motion parameters
@@ -85,6 +112,14 @@ struct MovePRequest {
   double control_period_s = 0.01;  ///< The arm controller's period.
   /// Platform joints for T_world_base; empty = the Robot DB's present state.
   std::optional<Eigen::VectorXd> q_platform;
+  /// The roll of the target about its own z axis is free (file comment, "A free roll").
+  struct FreeRoll {
+    bool enabled = false;
+    int samples = 24;  ///< Rolls tried over one turn (15 deg apart), >= 1.
+    /// Rolls whose margin is this close to the best (fraction of a joint's range) are
+    /// equivalent; the one nearest the requested roll is taken. >= 0.
+    double margin_tolerance = 0.01;
+  } free_roll;
 };
 
 /// T_hole_tip for "standoff before the hole entry, bolt axis on the hole axis" (see the
@@ -112,6 +147,12 @@ struct MovePPlan {
   JointPath joint_path;  ///< IK of every sample.
   /// Largest |dq/dt| / v_max over the joints and periods (<= velocity_scale when planned).
   double peak_joint_speed_fraction = 0.0;
+  /// The roll about the target's z axis added to T_frame_target, rad (free_roll; else 0).
+  double roll_rad = 0.0;
+  /// The path's joint-limit margin (file comment: a fraction of the joint's range) and
+  /// the joint that sets it (when planned).
+  double joint_margin = 0.0;
+  std::string margin_joint;
   bool ok() const { return status == MovePStatus::kPlanned; }
 };
 
@@ -138,7 +179,8 @@ class MoveP {
   Eigen::Isometry3d resolveTarget(const MovePRequest& request) const;
 
   /// Plans and checks the move from the controller's measured position (reads the arm;
-  /// no motion). Never throws for a bad request: status kRefused with the reason.
+  /// no motion); with request.free_roll, the roll with the most joint-limit margin (file
+  /// comment). Never throws for a bad request: status kRefused with the reason.
   MovePPlan plan(const MovePRequest& request, ArmController& controller) const;
 
   /// Loads a plan into the controller and runs it (controller.run(wait_next_period)).
@@ -152,6 +194,11 @@ class MoveP {
   const models::Environment& environment() const { return environment_; }
 
  private:
+  /// plan() of the request's own target; *target_refused (if given) = true when the
+  /// refusal comes from the target (reach, path, limits), not from the request or the arm.
+  MovePPlan planFixed(const MovePRequest& request, ArmController& controller,
+                      bool* target_refused) const;
+
   models::RobotModel robot_;
   models::Environment environment_;
   models::Kinematics kinematics_;

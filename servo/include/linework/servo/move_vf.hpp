@@ -97,13 +97,23 @@
 // servo phase); timeouts count the whole run.
 //
 // Accuracy (bench/servo_move_vf_bench.cpp, sim/perturbations/movevf.yaml, 0.1 px per bolt
-// coordinate and frame, 0.01 px on the hole): the per-frame controllable error is
-// ~0.085 px RMS, so SE 0.004 px takes ~450 frames (11 s at 40 Hz). What remains is mostly
-// Find's hole: with noise-free bolt points the end point is within 0.25 mm (p99) of the
-// axis and 0.47 deg (p99) of its direction, from the hole's 0.01 px (0.2 mm of depth,
-// which also tilts the measured axis over its 7 cm) and the tracker-like 0.119 deg per
-// axis (sim/servo_features.hpp). With settle_error_px = 0 the loop stops at the servo
-// stop test as before (83 of 100 within 0.3 mm and 0.5 deg at 0.015 px).
+// coordinate and frame, 0.01 px on the hole, 100 trials, seeds 1000..1099): the per-frame
+// controllable error is ~0.085 px RMS, so SE 0.004 px takes ~450 frames (12 s at 40 Hz);
+// 95 of 100 end within 0.3 mm and 0.5 deg (axis mean 0.127 mm, p99 0.346 mm; angle p99
+// 0.412 deg; time to converge 17.6 s on average). The misses (0.31-0.53 mm off the axis,
+// one at 0.518 deg) are the hole input's own error plus what the bolt's depth noise
+// leaves (LINEWORK_BENCH_VERBOSE=1 splits the end error into the two: the input is the
+// measurement against the same measurement without noise). The bolt's share is along the
+// stereo depth (15 mm per px of disparity) and shrinks only as 1/sqrt(frames) (with the
+// earlier hole model, SE 0.003 px, ~790 frames, 26 s, gave one more trial in; 0.002 px,
+// 51 s, two). With noise-free bolt points (settle_error_px = 0, tolerance 0.002 px) 98 of
+// 100 (axis p99 0.316 mm, angle p99 0.364 deg): the ceiling that the hole measurement sets
+// (0.01 px on the entry centre, i.e. ~0.2 mm of depth 40 deg off the axis, and the
+// tracker-like 0.119 deg per axis, sim/servo_features.hpp), measured once. Re-measuring the
+// hole every frame would not raise it: what a detector or tracker gets wrong on a static
+// scene is a bias of the trial, which averaging keeps. With settle_error_px = 0 the loop
+// stops at the servo stop test (83 of 100 within 0.3 mm and 0.5 deg at 0.015 px, measured
+// before the set-up's standoff change).
 //
 // Why this beats the arm's model and the mount calibration: the end point is where the
 // TRUE cameras see the bolt points on the pixels of the hole axis; the kinematics and

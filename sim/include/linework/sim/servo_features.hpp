@@ -34,8 +34,10 @@
 // camera frame. So calibration error moves the estimate exactly as it moves Find's.
 // Orientation: Find takes the hole axis from the tracked crossarm pose, which the tracker
 // estimates with the same believed calibration. It is simulated as the line through the
-// triangulated entry centre and a triangulated axis point axis_point_m before the entry
-// (its pixels noise-free), i.e. the TRUE axis as the believed stereo geometry sees it
+// entry centre and an axis point axis_point_m before the entry, both triangulated from
+// their noise-free pixels (the position's noise does not tilt it: the tracker's rotation
+// does not depend on the centre's detection; until 2026-12-18 it did, which counted the
+// axis error twice), i.e. the TRUE axis as the believed stereo geometry sees it
 // (roll from the true x axis), times a seeded rotation error exp([r]x), r ~ N(0,
 // rotation_sigma^2 I3), for the tracker's error. The default sigma per component,
 // 0.119 deg, gives a mean rotation error |r| of 0.19 deg (a Maxwell distribution's mean
