@@ -3,7 +3,14 @@
 // FindOptions defaults (sigma = 0.3 px per detected centre coordinate). Prints the success
 // rate (found, and within 1 mm of the truth), error statistics and covariance consistency
 // (mean NEES, expected 3, and the fraction inside the chi-square(3) 95% bound 7.815).
-//   build/<dir>/bench/vision_find_bench [trials, default 100]   (run from the source tree)
+// The view mode also splits the error: per image the detected minus the true ellipse centre
+// (the true hole through the exact rig), its common and differential parts, and the 3-D
+// error along the line of sight and across it.
+//   build/<dir>/bench/vision_find_bench [trials, default 100] [all|view|view-verbose|default|
+//   default-verbose]   (run from the source tree)
+// Environment: LINEWORK_FIND_INTERIOR=quadratic runs the former quadratic interior model of
+// the rim fit; LINEWORK_FIND_DUMP=<trial> writes that view trial's images to
+// /tmp/find_dump_<trial>_{L,R}.ppm.
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
@@ -16,6 +23,15 @@
 #include "vision/find_sim.hpp"
 
 namespace {
+
+/// FindOptions of the bench: the defaults; LINEWORK_FIND_INTERIOR=quadratic selects the
+/// quadratic interior model of the rim fit (for comparison).
+linework::vision::FindOptions benchOptions() {
+  linework::vision::FindOptions o;
+  if (const char* m = std::getenv("LINEWORK_FIND_INTERIOR"); m && std::string(m) == "quadratic")
+    o.detection.interior = linework::vision::HoleInteriorModel::kQuadratic;
+  return o;
+}
 
 /// The main job's case: the robot's present state, default perturbations, seeded draws.
 void defaultState(int n, bool verbose) {
@@ -30,8 +46,9 @@ void defaultState(int n, bool verbose) {
     const auto d = sim.draw(5000 + trial);
     const Eigen::Vector3d truth = d.trueHole().translation();
     range = (T_world_left.inverse() * truth).norm();
-    const auto r = lv::findHole(sim.rig, d.frame.left, d.frame.right, sim.nominal,
-                                linework::testing::PerturbedFindSim::kFeature, T_world_left);
+    const auto r =
+        lv::findHole(sim.rig, d.frame.left, d.frame.right, sim.nominal,
+                     linework::testing::PerturbedFindSim::kFeature, T_world_left, benchOptions());
     // Where the hole truly is in each image (true rig and pose), and what a Find with those
     // exact pixels would give through the believed calibration (the calibration's share).
     const auto true_rig = linework::sim::perturbRig(sim.rig, d.perturbation);
@@ -59,7 +76,10 @@ void defaultState(int n, bool verbose) {
     const double px_r = (r.summary.right.measured_px - tr.ellipse.centre_px).norm();
     pixel_errors.push_back(std::max(px_l, px_r));
     correct += std::max(px_l, px_r) < 1.0;
-    if (verbose) std::printf("   pixel error L %.2f R %.2f px\n", px_l, px_r);
+    if (verbose)
+      std::printf("   pixel error L %.2f R %.2f px; model rms L %.2f R %.2f DN%s\n", px_l, px_r,
+                  r.summary.left.detection.model_rms_dn, r.summary.right.detection.model_rms_dn,
+                  r.summary.left.matched || r.summary.right.matched ? " (matched)" : "");
     ++found;
     // The truth in the BELIEVED world frame: Find reports through T_world_left (nominal),
     // so a camera mount error moves its answer; compare in the true left camera frame.
@@ -96,6 +116,55 @@ void defaultState(int n, bool verbose) {
       static_cast<double>(inside95) / std::max(1, found));
 }
 
+/// Per-image centre errors of the view scenario (detected minus true ellipse centre, px):
+/// RMS per coordinate in each image, of the common part (dL + dR) / 2 (moves the point
+/// laterally) and of the differential part dL - dR (its u component is the disparity
+/// error), the correlation of dL and dR per coordinate; and the 3-D error along the line of
+/// sight and across it.
+struct PixelErrorAnalysis {
+  std::vector<Eigen::Vector2d> dl, dr;
+  std::vector<double> along, across;
+  void add(const Eigen::Vector2d& l, const Eigen::Vector2d& r, double a, double c) {
+    dl.push_back(l);
+    dr.push_back(r);
+    along.push_back(a);
+    across.push_back(c);
+  }
+  void print() const {
+    const size_t n = dl.size();
+    if (n == 0) return;
+    Eigen::Vector2d ml = Eigen::Vector2d::Zero(), mr = Eigen::Vector2d::Zero();
+    Eigen::Vector2d sl = Eigen::Vector2d::Zero(), sr = Eigen::Vector2d::Zero();
+    Eigen::Vector2d sc = Eigen::Vector2d::Zero(), sd = Eigen::Vector2d::Zero();
+    Eigen::Vector2d slr = Eigen::Vector2d::Zero();
+    double sa = 0, sx = 0, ma = 0;
+    for (size_t i = 0; i < n; ++i) {
+      ml += dl[i];
+      mr += dr[i];
+      sl += dl[i].cwiseAbs2();
+      sr += dr[i].cwiseAbs2();
+      sc += (0.5 * (dl[i] + dr[i])).cwiseAbs2();
+      sd += (dl[i] - dr[i]).cwiseAbs2();
+      slr += dl[i].cwiseProduct(dr[i]);
+      sa += along[i] * along[i];
+      ma += along[i];
+      sx += across[i] * across[i];
+    }
+    const double k = 1.0 / n;
+    const Eigen::Vector2d corr =
+        slr.cwiseQuotient((sl.cwiseProduct(sr)).cwiseSqrt());  // uncentred correlation
+    std::printf(
+        "pixel errors (detected - true ellipse centre), %zu found: mean L (%+.3f, %+.3f) R "
+        "(%+.3f, %+.3f) px; RMS L (%.3f, %.3f) R (%.3f, %.3f) px; common (L+R)/2 RMS (%.3f, "
+        "%.3f), differential L-R RMS (%.3f, %.3f) px; correlation of L and R (u %.2f, v %.2f); "
+        "3-D error along the line of sight RMS %.2f mm (mean %+.2f), across RMS %.2f mm\n",
+        n, k * ml.x(), k * ml.y(), k * mr.x(), k * mr.y(), std::sqrt(k * sl.x()),
+        std::sqrt(k * sl.y()), std::sqrt(k * sr.x()), std::sqrt(k * sr.y()), std::sqrt(k * sc.x()),
+        std::sqrt(k * sc.y()), std::sqrt(k * sd.x()), std::sqrt(k * sd.y()), corr.x(), corr.y(),
+        1e3 * std::sqrt(k * sa), 1e3 * k * ma, 1e3 * std::sqrt(k * sx));
+  }
+};
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -122,6 +191,7 @@ int main(int argc, char** argv) {
   // that covariance: its entry plane is then a measurement of the depth along the axis.
   const Eigen::Isometry3d T_world_arm_true = sim.truth.worldPose("CrossArm");
   for (const int mode : {0, 1}) {
+    PixelErrorAnalysis analysis;
     const double plane_sigma = mode == 1 ? 0.0005 : 0.0;
     int found = 0, within = 0, inside95 = 0;
     double nees = 0, signed_depth = 0;
@@ -144,15 +214,69 @@ int main(int argc, char** argv) {
       arm.covariance.setZero();
       arm.covariance.diagonal() << 2.5e-7, 2.5e-7, 2.5e-7, std::pow(0.2 * M_PI / 180, 2),
           std::pow(0.2 * M_PI / 180, 2), std::pow(0.2 * M_PI / 180, 2);
-      lv::FindOptions options;
+      const lv::FindOptions options = benchOptions();
       const auto r = lv::findHole(sim.rig, frame.left, frame.right, sim.nominal,
                                   linework::testing::FindSim::kFeature, T_world_left, options,
                                   mode == 1 ? &arm : nullptr);
-      if (verbose_view && !r.ok())
+      if (const char* dump = std::getenv("LINEWORK_FIND_DUMP");
+          dump && mode == 0 && std::atoi(dump) == trial) {
+        for (const auto* im : {&frame.left, &frame.right}) {
+          const std::string name = std::string("/tmp/find_dump_") + std::to_string(trial) +
+                                   (im == &frame.left ? "_L.ppm" : "_R.ppm");
+          if (FILE* f = std::fopen(name.c_str(), "wb")) {
+            std::fprintf(f, "P6\n%d %d\n255\n", im->width, im->height);
+            std::fwrite(im->data.data(), 1, im->data.size(), f);
+            std::fclose(f);
+          }
+        }
+      }
+      if (verbose_view && !r.ok()) {
         std::printf("  trial %d: %s\n", trial, r.summary.report().c_str());
+        for (const auto* v : {&r.summary.left, &r.summary.right}) {
+          std::printf("    %s candidates:", v == &r.summary.left ? "left" : "right");
+          for (const auto& k : v->detection.candidates)
+            std::printf(" (%.1f, %.1f) x%.2f %.0f;", k.centre_px.x(), k.centre_px.y(), k.scale,
+                        k.score);
+          std::printf("\n");
+        }
+      }
       if (!r.ok()) continue;
       ++found;
       const Eigen::Vector3d e = r.centre_world.p_m - truth;
+      if (mode == 0) {
+        // Error analysis: the detected ellipse centres minus the true ones (the true hole
+        // through the exact rig), their common and differential parts, and the 3-D error
+        // along the line of sight and across it.
+        const Eigen::Isometry3d T_rl = sim.rig.T_right_left();
+        const Eigen::Vector3d h_left = T_world_left.inverse() * truth;
+        const Eigen::Vector3d n_left =
+            T_world_left.linear().transpose() * sim.trueHole().linear().col(2);
+        const auto tl = lv::projectCircle(sim.rig.left, h_left, n_left, 0.009);
+        const auto tr =
+            lv::projectCircle(sim.rig.right, T_rl * h_left, T_rl.linear() * n_left, 0.009);
+        const Eigen::Vector2d dl = r.summary.left.measured_px - tl.ellipse.centre_px;
+        const Eigen::Vector2d dr = r.summary.right.measured_px - tr.ellipse.centre_px;
+        const Eigen::Vector3d el = T_world_left.linear().transpose() * e;
+        const Eigen::Vector3d ray = h_left.normalized();
+        const double along = el.dot(ray);
+        const double across = (el - along * ray).norm();
+        analysis.add(dl, dr, along, across);
+        if (verbose_view)
+          std::printf(
+              "  trial %d: dL (%+.3f, %+.3f) dR (%+.3f, %+.3f) px, disparity error %+.3f px; "
+              "along %+.2f mm, across %.2f mm; sigma_fit L %.3f R %.3f px; a %.2f b %.2f px; true "
+              "L (%.2f, %.2f) R (%.2f, %.2f), angle L %.0f deg; fitted a L %.2f R %.2f; rms L %.2f "
+              "R "
+              "%.2f DN\n",
+              trial, dl.x(), dl.y(), dr.x(), dr.y(), dl.x() - dr.x(), 1e3 * along, 1e3 * across,
+              std::sqrt(r.summary.left.detection.centre_covariance_px2.trace() / 2),
+              std::sqrt(r.summary.right.detection.centre_covariance_px2.trace() / 2),
+              tl.ellipse.semi_major_px, tl.ellipse.semi_minor_px, tl.ellipse.centre_px.x(),
+              tl.ellipse.centre_px.y(), tr.ellipse.centre_px.x(), tr.ellipse.centre_px.y(),
+              tl.ellipse.angle_rad * 180 / M_PI, r.summary.left.detection.ellipse.semi_major_px,
+              r.summary.right.detection.ellipse.semi_major_px,
+              r.summary.left.detection.model_rms_dn, r.summary.right.detection.model_rms_dn);
+      }
       signed_depth += (T_world_left.linear().transpose() * e).z();
       if (verbose_view)
         std::printf("  trial %d: error (left axes) %s mm\n", trial,
@@ -189,6 +313,7 @@ int main(int argc, char** argv) {
         1e3 * std::sqrt(rms_depth / std::max(1, found)), pct(0.5), pct(0.95), pct(1.0),
         nees / std::max(1, found), static_cast<double>(inside95) / std::max(1, found),
         1e3 * signed_depth / std::max(1, found));
+    if (mode == 0) analysis.print();
     if (verbose_view) break;
   }
   return 0;

@@ -4,6 +4,7 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <numbers>
@@ -90,16 +91,20 @@ TEST(Find, BlankImagesAreNotFoundWithTheReason) {
 
 TEST(Find, RenderedStereoAtOneMetre) {
   // Rendered pair, image noise 2 grey levels, seeded viewpoints at 0.9-1.1 m. What the
-  // geometry allows with FindOptions' 0.15 px per centre coordinate: lateral sigma
-  // z sigma / f ~ 0.3 mm, depth sigma z^2 sqrt(2) sigma / (f b) ~ 1.3 mm (find.hpp,
-  // "Accuracy"). Found in ~85% of the views (vision_find_bench; the rest are refused, not
-  // wrong), so >= 1/2 is asserted on this small subset; every found centre must be within
-  // 5 sigma of the truth in the metric of its own covariance (Mahalanobis^2 < 25, a loose
-  // bound on a chi-square of 3 dof: P(> 25) ~ 2e-5 if the covariance is right).
+  // geometry allows with FindOptions' 0.10 px per centre coordinate (plus the fit's ~0.03):
+  // lateral sigma z sigma / f ~ 0.2 mm, depth sigma z^2 sqrt(2) sigma / (f b) ~ 0.9 mm
+  // (find.hpp, "Accuracy"). vision_find_bench 100 view: found 100 of 100, 84 within 1 mm.
+  // Asserted on this subset: at most max(1, n / 20) views refused (a refusal must be
+  // kNotFound, not a wrong answer; with 0 of 100 refused the rate is below 3% at 95%
+  // confidence: P(>= 2 of 6) < 1.5%); at least half within 1 mm (P(<= 2 of 6) = 0.8% at the
+  // measured 84%); every
+  // found centre within 5 sigma of the truth in the metric of its own covariance
+  // (Mahalanobis^2 < 25, a loose bound on a chi-square of 3 dof: P(> 25) ~ 2e-5 if the
+  // covariance is right; measured mean NEES 2.7).
   auto& s = sim();
   auto rng = lt::rng(7);
   const int n = lt::trials(6);
-  int found = 0;
+  int found = 0, within_1mm = 0;
   const Eigen::Vector3d truth = s.trueHole().translation();
   for (int trial = 0; trial < n; ++trial) {
     const Eigen::Isometry3d T_world_left = s.randomViewpoint(rng);
@@ -112,13 +117,15 @@ TEST(Find, RenderedStereoAtOneMetre) {
     }
     ++found;
     const Eigen::Vector3d e = r.centre_world.p_m - truth;
+    within_1mm += e.norm() <= 1e-3;
     const double m2 = e.dot(r.centre_world.covariance_m2.inverse() * e);
     EXPECT_LT(m2, 25.0) << "trial " << trial << " error " << 1e3 * e.transpose() << " mm"
                         << lt::replay();
     std::printf("trial %d: error %.2f mm, mahalanobis^2 %.2f, %s\n", trial, 1e3 * e.norm(), m2,
                 r.summary.report().c_str());
   }
-  EXPECT_GE(found, n / 2) << lt::replay();
+  EXPECT_GE(found, n - std::max(1, n / 20)) << lt::replay();
+  EXPECT_GE(within_1mm, n / 2) << lt::replay();
 }
 
 TEST(Find, UpdateEnvironmentMovesTheHole) {
@@ -202,7 +209,7 @@ TEST(Find, AutoAtTheDefaultRobotStateUnderDefaultPerturbations) {
     EXPECT_LT((r.summary.right.measured_px - truth.right_px).norm(), 1.0)
         << "draw " << seed << lt::replay();
   }
-  EXPECT_GE(found, n - 1) << lt::replay();
+  EXPECT_GE(found, n - std::max(1, n / 20)) << lt::replay();
 }
 
 namespace {

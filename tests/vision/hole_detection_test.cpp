@@ -164,9 +164,11 @@ TEST(HoleDetection, BadInputIsRefused) {
 
 TEST(HoleDetection, RenderedHoleCentreAtOneMetre) {
   // The rendered default scene from seeded viewpoints about 1 m from the hole, image noise
-  // 2 grey levels. The rim is 9-11 px across; the bore's shading next to the rim moves the
-  // fitted centre by about 0.1 px (rim model; measured 0.16 px RMS in 2-D over these 10
-  // images; the older edge method gave 0.5-0.7 px). Asserted: at least 75% of the images
+  // 2 grey levels. The rim is 9-11 px across; what the bore model does not follow moves the
+  // fitted centre by about 0.1 px per coordinate (rim model with the bore interior; here
+  // without Find's shading direction, so along the prior's minor axis: measured 0.19 px RMS
+  // in 2-D over these 10 images, 0.16 px with the former quadratic interior; the older edge
+  // method gave 0.5-0.7 px). Asserted: at least 75% of the images
   // give a detection, the RMS error is below 0.4 px (2.5x the measured, well below the
   // edge method's), and no accepted centre is more than 1 px off (a wrong rim is at least
   // a semi-axis, 5 px, away).

@@ -633,6 +633,27 @@ void pairCandidates(const models::StereoRig& rig, const models::Image& left,
     t.a = refineHole(left, start(s.left.predicted, cl[p.i], p.p, true), s.left.predicted, dl);
     if (t.a.ok())
       t.b = refineHole(right, start(s.right.predicted, cr[p.j], p.p, false), s.right.predicted, dr);
+    // The two images of one hole have the same noise and a similar model mismatch: a fit
+    // that leaves much more than the other has something else in its patch (the held
+    // bolt's end over the rim), and is refused (find.hpp step 2).
+    if (t.a.ok() && t.b.ok()) {
+      HoleDetection& worse = t.a.model_rms_dn > t.b.model_rms_dn ? t.a : t.b;
+      const double other = std::min(t.a.model_rms_dn, t.b.model_rms_dn);
+      if (worse.model_rms_dn > options.max_model_rms_ratio * other) {
+        char buf[200];
+        std::snprintf(buf, sizeof buf,
+                      "rejected the ellipse at (%.1f, %.1f): its patch model leaves %.1f grey "
+                      "levels RMS, more than %.1f x the other image's %.1f",
+                      worse.ellipse.centre_px.x(), worse.ellipse.centre_px.y(), worse.model_rms_dn,
+                      options.max_model_rms_ratio, other);
+        worse.status = HoleDetectionStatus::kNotFound;
+        worse.reason = buf;
+        // The hole is partly hidden in that image: other pairs would only pair look-alikes;
+        // step 2b matches the accepted fit into the other image instead.
+        tried.push_back(std::move(t));
+        break;
+      }
+    }
     if (t.a.ok() && t.b.ok()) {
       t.a.candidates = cl;
       t.b.candidates = cr;
@@ -654,6 +675,7 @@ void pairCandidates(const models::StereoRig& rig, const models::Image& left,
     std::vector<Source> sources;
     for (const Tried& t : tried) {
       if (t.a.ok()) sources.push_back({true, &t.a, t.p});
+      if (t.b.ok()) sources.push_back({false, &t.b, t.p});
     }
     // The single-image detections (every candidate refined in order) when no pair gave one.
     for (const FindView* v : {&s.left, &s.right}) {
@@ -753,6 +775,24 @@ void pairCandidates(const models::StereoRig& rig, const models::Image& left,
   }
 }
 
+/// Image angle (from +u towards +v) of the lines of constant bore shading of a hole at
+/// `centre_cam` with axis `normal_cam`: the image direction, at the centre, of the line of
+/// sight projected onto the hole's face (a ray entering the rim at a point travels along it
+/// to the wall; the wall point it meets, and so its shading, is the same along that line).
+/// NaN when the hole is seen along its axis (no direction) or does not project.
+double shadingAngle(const models::PinholeCamera& camera, const Eigen::Vector3d& centre_cam,
+                    const Eigen::Vector3d& normal_cam) {
+  const auto j = camera.projectWithJacobians(centre_cam);
+  if (!j || !(centre_cam.norm() > 0)) return kNaN;
+  const Eigen::Vector3d d = centre_cam.normalized();
+  const Eigen::Vector3d n = normal_cam.normalized();
+  const Eigen::Vector3d t = d - d.dot(n) * n;
+  if (t.norm() < 1e-3) return kNaN;
+  const Eigen::Vector2d image = j->d_pixel_d_point * t.normalized();
+  if (!(image.norm() > 0)) return kNaN;
+  return std::atan2(image.y(), image.x());
+}
+
 std::string mm3(const Eigen::Vector3d& v) {
   char buf[96];
   std::snprintf(buf, sizeof buf, "(%.2f, %.2f, %.2f)", 1e3 * v.x(), 1e3 * v.y(), 1e3 * v.z());
@@ -782,6 +822,8 @@ bool FindOptions::isValid(std::string* why) const {
   if (!(calibration_disparity_sigma_px >= 0 && std::isfinite(calibration_disparity_sigma_px)))
     return fail("calibration_disparity_sigma_px must be finite and >= 0");
   if (max_pairs_tried < 1) return fail("max_pairs_tried must be >= 1");
+  if (!(max_model_rms_ratio >= 1 && std::isfinite(max_model_rms_ratio)))
+    return fail("max_model_rms_ratio must be finite and >= 1");
   if (!(match_outlier_dn > 0 && std::isfinite(match_outlier_dn)))
     return fail("match_outlier_dn must be finite and > 0");
   if (!(min_matched_fraction > 0 && min_matched_fraction <= 1))
@@ -855,6 +897,23 @@ FindResult findHole(const models::StereoRig& rig, const models::Image& left,
     dr.search_radius_px =
         std::min(options.max_search_radius_px,
                  std::max(dr.search_radius_px, 3 * fr * options.prior_sigma_m / p0r.z()));
+  }
+  // The lines of constant bore shading in each image (hole_detection.hpp, "Rim model").
+  dl.shading_angle_rad = shadingAngle(rig.left, p0, n0);
+  dr.shading_angle_rad = shadingAngle(rig.right, T_rl * p0, T_rl.linear() * n0);
+  // The exit (or the floor) of the bore, depth_m along the axis: where it shows through.
+  if (const double depth = c.hole.feature->depth_m; depth > 0) {
+    const Eigen::Vector3d q0 = p0 + depth * n0;
+    const CircleProjection el = projectCircle(rig.left, q0, n0, c.radius_m);
+    const CircleProjection er = projectCircle(rig.right, T_rl * q0, T_rl.linear() * n0, c.radius_m);
+    if (el.ok) {
+      dl.exit_offset_px = el.ellipse.centre_px - pl.ellipse.centre_px;
+      dl.exit_scale = el.ellipse.semi_major_px / pl.ellipse.semi_major_px;
+    }
+    if (er.ok) {
+      dr.exit_offset_px = er.ellipse.centre_px - pr.ellipse.centre_px;
+      dr.exit_scale = er.ellipse.semi_major_px / pr.ellipse.semi_major_px;
+    }
   }
   s.left.detection = detectHole(left, pl.ellipse, dl);
   s.right.detection = detectHole(right, pr.ellipse, dr);

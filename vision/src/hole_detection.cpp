@@ -577,18 +577,77 @@ cv::Mat greyRegion(const models::Image& image, int x0, int y0, int x1, int y1) {
   return grey;
 }
 
-/// Rim geometry: centre (ROI px), semi-axes, angle, rim blur sigma.
+/// Rim geometry: centre (ROI px), semi-axes, angle, rim blur sigma, and the image angle of
+/// the lines of constant bore shading (NaN: the minor axis).
 struct RimGeometry {
   Eigen::Vector2d c;
   double a, b, angle, sigma;
+  double shading = std::numeric_limits<double>::quiet_NaN();
+  /// The exit rim seen through the hole: this ellipse moved by exit_offset and scaled by
+  /// exit_scale (bore model with the exit only).
+  Eigen::Vector2d exit_offset = Eigen::Vector2d::Zero();
+  double exit_scale = 1.0;
 };
 
-constexpr int kInteriorTerms = 6;  // 1, u, v, u^2, uv, v^2
-constexpr int kBasis = 1 + kInteriorTerms;
+// Interior models (the number of interior terms): affine 1, u, v (coarse search);
+// quadratic 1, u, v, u^2, uv, v^2 ((u, v) the normalised ellipse coordinates); bore:
+// 1, sin(k phi), cos(k phi) for k = 1..kBoreHarmonics, and t, with sin(phi) = s the
+// normalised coordinate across the lines of constant shading and t along them (header,
+// "Rim model": the wall point seen through the rim has the azimuth phi).
+constexpr int kAffineTerms = 3;
+constexpr int kQuadraticTerms = 6;
+constexpr int kBoreHarmonics = 3;
+constexpr int kBoreTerms = 2 + 2 * kBoreHarmonics;
+constexpr int kBoreExitTerms = kBoreTerms + 1;  // + the background seen through the exit
+constexpr int kMaxInterior = std::max(kQuadraticTerms, kBoreExitTerms);
+constexpr int kBasis = 1 + kMaxInterior;
 
-/// Fills the basis row of pixel x: [1 - w, w, w u, w v, w u^2, w u v, w v^2], w the rim
-/// coverage Phi(-d / sigma), d the radial distance to the rim, (u, v) the normalised
-/// ellipse coordinates. `terms` limits the interior polynomial (3: affine, 6: quadratic).
+/// Normalised coordinates of the offset (dx, dy) from the centre: for the bore model s
+/// across and t along the shading lines (each divided by the ellipse's half-width in
+/// that direction, so s, t in [-1, 1] inside), else (u, v) in the ellipse's axes.
+inline void interiorCoords(const RimGeometry& g, double ca, double sa, double dx, double dy,
+                           int terms, double& s, double& t) {
+  const double xe = ca * dx + sa * dy, ye = -sa * dx + ca * dy;
+  if (terms != kBoreTerms && terms != kBoreExitTerms) {
+    s = xe / g.a;
+    t = ye / g.b;
+    return;
+  }
+  // Shading lines along e_t = (cos alpha, sin alpha); across: e_s = (-sin alpha, cos alpha).
+  const double alpha = std::isfinite(g.shading) ? g.shading : g.angle + M_PI / 2;
+  const double rel = alpha - g.angle;  // e_t in the ellipse's axes: (cos rel, sin rel)
+  const double cr = std::cos(rel), sr = std::sin(rel);
+  const double hs = std::hypot(g.a * sr, g.b * cr);  // half-width along e_s = (-sr, cr)
+  const double ht = std::hypot(g.a * cr, g.b * sr);
+  s = (-sr * xe + cr * ye) / hs;
+  t = (cr * xe + sr * ye) / ht;
+}
+
+/// The interior basis at normalised coordinates (s, t) (interiorCoords); returns the count.
+inline int interiorBasis(double s, double t, int terms, double* out) {
+  if (terms == kBoreTerms || terms == kBoreExitTerms) {
+    const double phi = std::asin(std::clamp(s, -1.0, 1.0));
+    out[0] = 1;
+    for (int k = 1; k <= kBoreHarmonics; ++k) {
+      out[2 * k - 1] = std::sin(k * phi);
+      out[2 * k] = std::cos(k * phi);
+    }
+    out[kBoreTerms - 1] = t;
+    if (terms == kBoreExitTerms) out[kBoreTerms] = 0;  // filled by basisRow
+    return terms;
+  }
+  out[0] = 1;
+  out[1] = s;
+  out[2] = t;
+  if (terms == kAffineTerms) return kAffineTerms;
+  out[3] = s * s;
+  out[4] = s * t;
+  out[5] = t * t;
+  return kQuadraticTerms;
+}
+
+/// Fills the basis row of pixel x: [1 - w, w b_1, ..., w b_m], w the rim coverage
+/// Phi(-d / sigma), d the radial distance to the rim, b the interior basis of `terms`.
 inline void basisRow(const RimGeometry& g, double ca, double sa, const Eigen::Vector2d& x,
                      int terms, double* row) {
   const double dx = x.x() - g.c.x(), dy = x.y() - g.c.y();
@@ -601,18 +660,27 @@ inline void basisRow(const RimGeometry& g, double ca, double sa, const Eigen::Ve
   }
   const double d = rho - R;
   const double w = 0.5 * std::erfc(d / (M_SQRT2 * g.sigma));
-  const double u = xe / g.a, v = ye / g.b;
   row[0] = 1 - w;
-  row[1] = w;
-  if (terms >= 3) {
-    row[2] = w * u;
-    row[3] = w * v;
+  double s = 0, t = 0;
+  interiorCoords(g, ca, sa, dx, dy, terms, s, t);
+  const int m = interiorBasis(s, t, terms, row + 1);
+  if (terms != kBoreExitTerms) {
+    for (int j = 1; j <= m; ++j) row[j] *= w;
+    return;
   }
-  if (terms >= 6) {
-    row[4] = w * u * u;
-    row[5] = w * u * v;
-    row[6] = w * v * v;
+  // Inside the exit rim the background replaces the wall: w_e, the exit's coverage.
+  const double ex = dx - g.exit_offset.x(), ey = dy - g.exit_offset.y();
+  const double xx = ca * ex + sa * ey, yx = -sa * ex + ca * ey;
+  const double rx = std::hypot(xx, yx);
+  const double ae = g.a * g.exit_scale, be = g.b * g.exit_scale;
+  double Re = be;
+  if (rx > 1e-9) {
+    const double ct = xx / rx, st = yx / rx;
+    Re = ae * be / std::sqrt(be * be * ct * ct + ae * ae * st * st);
   }
+  const double we = 0.5 * std::erfc((rx - Re) / (M_SQRT2 * g.sigma));
+  for (int j = 1; j <= kBoreTerms; ++j) row[j] *= w * (1 - we);
+  row[kBoreExitTerms] = w * we;
 }
 
 struct PatchFit {
@@ -653,17 +721,22 @@ PatchFit solveLinear(const RimGeometry& g, const std::vector<Eigen::Vector2d>& x
 
 /// Interior minus face level at the rim points, RMS over 32 points (the rim contrast).
 double rimContrast(const RimGeometry& g, const PatchFit& f, int terms) {
-  double s = 0;
+  double sum = 0;
+  double b[kMaxInterior];
+  const double ca = std::cos(g.angle), sa = std::sin(g.angle);
   for (int k = 0; k < 32; ++k) {
     const double t = 2 * M_PI * k / 32;
-    const double u = std::cos(t), v = std::sin(t);
-    double interior = f.coef(1);
-    if (terms >= 3) interior += f.coef(2) * u + f.coef(3) * v;
-    if (terms >= 6) interior += f.coef(4) * u * u + f.coef(5) * u * v + f.coef(6) * v * v;
-    s += std::pow(interior - f.coef(0), 2);
+    // The rim point, just inside (0.999).
+    const double xe = 0.999 * g.a * std::cos(t), ye = 0.999 * g.b * std::sin(t);
+    const double dx = ca * xe - sa * ye, dy = sa * xe + ca * ye;
+    double u = 0, v = 0;
+    interiorCoords(g, ca, sa, dx, dy, terms, u, v);
+    const int m = interiorBasis(u, v, terms, b);
+    double interior = 0;
+    for (int j = 0; j < m; ++j) interior += f.coef(1 + j) * b[j];
+    sum += std::pow(interior - f.coef(0), 2);
   }
-  (void)g;
-  return std::sqrt(s / 32);
+  return std::sqrt(sum / 32);
 }
 
 /// The pixels of `grey` (ROI) whose radial distance to the ellipse g is at most `ring` px
@@ -697,6 +770,10 @@ void patchPixels(const cv::Mat& grey, const RimGeometry& g, double ring,
 
 double ringWidth(double a) { return std::max(3.0, 0.7 * a); }
 
+/// Residual floor of the coarse score, grey levels per pixel: about the image noise plus
+/// what the affine interior leaves of a bore's shading.
+constexpr double kScoreFloorDn = 4.0;
+
 /// Coarse search (fixed predicted shape, rim blur 0.7 px, affine interior).
 std::vector<HoleCandidate> coarseCandidates(const cv::Mat& grey, const Ellipse& predicted_roi,
                                             const HoleDetectionOptions& options) {
@@ -720,7 +797,7 @@ std::vector<HoleCandidate> coarseCandidates(const cv::Mat& grey, const Ellipse& 
         patchPixels(grey, g, ringWidth(g.a), xs, I);
         if (xs.size() < 12) continue;
         weight.assign(xs.size(), 1.0);
-        const PatchFit f = solveLinear(g, xs, I, weight, 3);
+        const PatchFit f = solveLinear(g, xs, I, weight, kAffineTerms);
         if (!f.ok) continue;
         double mean = 0;
         for (double v : I) mean += v;
@@ -729,7 +806,11 @@ std::vector<HoleCandidate> coarseCandidates(const cv::Mat& grey, const Ellipse& 
         for (double v : I) tss += (v - mean) * (v - mean);
         if (tss <= 1e-9) continue;
         const double explained = std::max(0.0, tss - f.rss);
-        const double score = explained / I.size() * (explained / tss);
+        // Explained energy over what is left (plus a floor of kScoreFloorDn per pixel, so
+        // that a near-uniform patch does not win): a hole in a uniform face leaves noise,
+        // a straight edge (the crossarm's border) leaves the half of the ring that is not
+        // the face level, however strong it is.
+        const double score = explained / (f.rss + I.size() * kScoreFloorDn * kScoreFloorDn);
         all.push_back({g.c, s, score});
       }
     }
@@ -761,14 +842,21 @@ struct RimFitOutcome {
 /// Fine fit: Levenberg-Marquardt on the geometry (centre, scale, rim blur and, when
 /// free_shape, axis ratio and angle) of the variable-projection residual, with Huber
 /// weights (k = 2 robust sigma) refreshed in 3 rounds.
-RimFitOutcome fineFit(const cv::Mat& grey, const Ellipse& start, int np) {
+RimFitOutcome fineFit(const cv::Mat& grey, const Ellipse& start, int np, int terms,
+                      const RimGeometry& interior) {
   RimFitOutcome out;
   const double ratio0 = start.semi_minor_px / start.semi_major_px;
   // p = [cx, cy, sigma, a, ratio, angle]; the first np are fitted.
   Eigen::Matrix<double, 6, 1> p;
   p << start.centre_px.x(), start.centre_px.y(), 0.7, start.semi_major_px, ratio0, start.angle_rad;
   const auto geometry = [&](const Eigen::Matrix<double, 6, 1>& q) {
-    return RimGeometry{q.head<2>(), q(3), q(3) * q(4), q(5), q(2)};
+    RimGeometry g = interior;
+    g.c = q.head<2>();
+    g.a = q(3);
+    g.b = q(3) * q(4);
+    g.angle = q(5);
+    g.sigma = q(2);
+    return g;
   };
   std::vector<Eigen::Vector2d> xs;
   std::vector<double> I;
@@ -779,7 +867,7 @@ RimFitOutcome fineFit(const cv::Mat& grey, const Ellipse& start, int np) {
   const auto valid = [&](const Eigen::Matrix<double, 6, 1>& q) {
     return q.allFinite() && q(3) > 0.8 && q(2) >= 0.2 && q(2) <= 2.5 && q(4) > 0.1 && q(4) <= 1.0;
   };
-  PatchFit f = solveLinear(geometry(p), xs, I, weight, kInteriorTerms);
+  PatchFit f = solveLinear(geometry(p), xs, I, weight, terms);
   if (!f.ok) return out;
   Eigen::MatrixXd J(n, np);
   const auto jacobian = [&](const Eigen::Matrix<double, 6, 1>& q, const PatchFit& at) {
@@ -788,8 +876,8 @@ RimFitOutcome fineFit(const cv::Mat& grey, const Ellipse& start, int np) {
       Eigen::Matrix<double, 6, 1> qp = q, qm = q;
       qp(k) += h;
       qm(k) -= h;
-      const PatchFit fp = solveLinear(geometry(qp), xs, I, weight, kInteriorTerms);
-      const PatchFit fm = solveLinear(geometry(qm), xs, I, weight, kInteriorTerms);
+      const PatchFit fp = solveLinear(geometry(qp), xs, I, weight, terms);
+      const PatchFit fm = solveLinear(geometry(qm), xs, I, weight, terms);
       if (!fp.ok || !fm.ok) return false;
       J.col(k) = (fp.residual - fm.residual) / (2 * h);
     }
@@ -798,7 +886,7 @@ RimFitOutcome fineFit(const cv::Mat& grey, const Ellipse& start, int np) {
   };
   for (int round = 0; round < 3; ++round) {
     double lambda = 1e-3;
-    f = solveLinear(geometry(p), xs, I, weight, kInteriorTerms);
+    f = solveLinear(geometry(p), xs, I, weight, terms);
     if (!f.ok) return out;
     for (int it = 0; it < 30; ++it) {
       if (!jacobian(p, f)) return out;
@@ -816,7 +904,7 @@ RimFitOutcome fineFit(const cv::Mat& grey, const Ellipse& start, int np) {
           lambda *= 10;
           continue;
         }
-        const PatchFit fq = solveLinear(geometry(q), xs, I, weight, kInteriorTerms);
+        const PatchFit fq = solveLinear(geometry(q), xs, I, weight, terms);
         if (fq.ok && fq.rss <= f.rss) {
           const bool small = step.head(2).norm() < 1e-6;
           p = q;
@@ -853,13 +941,13 @@ RimFitOutcome fineFit(const cv::Mat& grey, const Ellipse& start, int np) {
     wsum += weight[i];
     out.inliers += weight[i] >= 1.0;
   }
-  const double dof = std::max(1.0, wsum - np - kBasis);
+  const double dof = std::max(1.0, wsum - np - 1 - terms);
   const double s2 = f.rss / dof;
   out.rms = std::sqrt(s2);
   const Eigen::MatrixXd cov =
       s2 * (J.transpose() * J).completeOrthogonalDecomposition().pseudoInverse();
   out.centre_cov = cov.topLeftCorner<2, 2>();
-  out.contrast = rimContrast(out.g, f, kInteriorTerms);
+  out.contrast = rimContrast(out.g, f, terms);
   out.ok = out.centre_cov.allFinite();
   return out;
 }
@@ -908,7 +996,17 @@ HoleDetection refineInRegion(const cv::Mat& grey, const Eigen::Vector2d& origin,
   const int np = start.semi_minor_px >= options.free_shape_min_px  ? 6
                  : start.semi_major_px >= options.fit_scale_min_px ? 4
                                                                    : 3;
-  const RimFitOutcome o = fineFit(grey, s, np);
+  int terms = options.interior == HoleInteriorModel::kBore ? kBoreTerms : kQuadraticTerms;
+  RimGeometry interior{};
+  interior.shading = options.shading_angle_rad;
+  // The exit rim, when it shows through the entry rim (the two overlap).
+  if (terms == kBoreTerms && options.exit_offset_px.allFinite() && options.exit_scale > 0 &&
+      options.exit_offset_px.norm() < (1 + options.exit_scale) * start.semi_minor_px) {
+    terms = kBoreExitTerms;
+    interior.exit_offset = options.exit_offset_px;
+    interior.exit_scale = options.exit_scale;
+  }
+  const RimFitOutcome o = fineFit(grey, s, np, terms, interior);
   HoleDetection d;
   if (!o.ok) {
     d.status = HoleDetectionStatus::kNotFound;

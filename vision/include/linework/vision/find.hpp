@@ -13,15 +13,18 @@
 //     diameter / 2) comes from the Environment DB, or, when a tracked pose of the owning
 //     object is given, from that pose times the DB's T_obj_feature. It is put in each
 //     camera and projected with lens distortion (projectCircle): the predicted ellipse.
-//  2. Detection in each image (detectHole, hole_detection.hpp; default the rim model): the
-//     search radius is widened to 3 f prior_sigma_m / z (the prior's own uncertainty: at
-//     the robot's default state, 1.55 m away, the default perturbations put the hole 10-30
-//     px from its prediction), each image gives up to max_candidates coarse rim candidates,
-//     and the left x right pairs are triangulated and ranked (pairCandidates in find.cpp:
-//     epipolar residual, distance from the prior laterally and along the line of sight,
-//     the two coarse scores); the best pair whose fine fits both pass is used. This stereo
-//     test is what rejects the look-alikes near the hole (the crossarm's end, the held
-//     bolt's tip, the pin insulator).
+//  2. Detection in each image (detectHole, hole_detection.hpp; default the rim model with
+//     the bore interior, given per image the image direction of the line of sight projected
+//     onto the face (the lines of constant bore shading) and where the exit rim, depth_m
+//     along the axis, is seen, both from the prior centre and axis): the search radius is widened
+//     to 3 f prior_sigma_m / z (the prior's own uncertainty: at the robot's default state, 1.55 m
+//     away, the default perturbations put the hole 10-30 px from its prediction), each image gives
+//     up to max_candidates coarse rim candidates, and the left x right pairs are triangulated and
+//     ranked (pairCandidates in find.cpp: epipolar residual, distance from the prior laterally and
+//     along the line of sight, the two coarse scores); the best pair whose fine fits both pass, and
+//     whose residuals are within max_model_rms_ratio of each other, is used. This stereo test is
+//     what rejects the look-alikes near the hole (the crossarm's end, the held bolt's tip, the pin
+//     insulator).
 //  2b. Partly hidden hole (options.match_partly_hidden). At the robot's default state the
 //     held bolt's end is in view near the hole: in some draws it lies next to or over the
 //     hole in ONE image, the rim fit there fails (its patch holds the bolt's edge: the
@@ -87,13 +90,18 @@
 //   0.11 mm: the 1 mm goal (99% of trials within 1 mm; depth dominates, so 2.58 sigma_z <=
 //   1 mm: sigma_z <= 0.39 mm, a disparity sigma of 0.065 px, 0.046 px per centre
 //   coordinate) is WITHIN the noise bound by ~3.5x.
-//   Measured (vision_find_bench, 1 m views, 2 DN): depth 0.9 mm RMS, lateral 0.2 mm RMS:
-//   ~8x the noise bound. The excess is modelling error of the rim (the lit/shadowed bore
-//   wall right at the rim differs between the two views, so its effect does not cancel in
-//   the disparity), not noise: reaching 1 mm in 99% needs the per-centre error to drop
-//   from ~0.1 px to ~0.046 px, e.g. a rim model that includes the bore (a rendered or
-//   analytic image of the cylinder wall), or the crossarm face plane as a depth
-//   measurement (step 5 with a tracked pose: its sigma must be below ~0.4 mm to help).
+//   Measured (vision_find_bench 100 view, 1 m views, 2 DN; rim model with the bore
+//   interior): found 100 of 100, 84 within 1 mm; error 0.78 mm RMS (along the line of sight
+//   0.75 mm, across 0.21 mm), 95% 1.8 mm, max 2.4 mm. Per image the ellipse centre is
+//   0.09-0.11 px RMS per coordinate off the true one, nearly independently in the two
+//   images (correlation 0.1 in u, 0.2 in v), so the disparity error is 0.13 px RMS: ~7x
+//   the noise bound. The excess is modelling error of the rim that the bore model does not
+//   remove (MSAA edge quantisation, the 32-sided bore's facets, perspective across the
+//   hole), not noise: reaching 1 mm in 99% needs the per-centre error to drop from ~0.09 px
+//   to ~0.046 px, or the crossarm face plane as a depth measurement (step 5 with a tracked
+//   pose: its sigma must be below ~0.4 mm to help). With the former quadratic interior it
+//   was 0.10-0.22 px (58 of 100 within 1 mm, 15 not found: the crossarm's edges filled the
+//   coarse candidates, see hole_detection.hpp step a).
 //   At the robot's default state (1.55 m) the noise bound is ~0.03 px, the measured
 //   detection error 0.05-0.6 px, and the believed-versus-true calibration of the default
 //   perturbations (cx, cy 1.5 px, fx 2 px) dominates: exact pixels triangulate 5-90 mm
@@ -128,13 +136,15 @@ namespace linework::vision {
 struct FindOptions {
   HoleDetectionOptions detection;
   /// Added in quadrature to each detected centre's covariance, px: measurement error that
-  /// the fit does not see. Default 0.15 px: with the rim model (hole_detection.hpp) the
-  /// rendered default scene at 0.9-1.1 m gives depth errors of 0.9 mm RMS, i.e. a disparity
-  /// error of ~0.15 px RMS = ~0.1 px per centre coordinate, random in sign (mean signed
-  /// depth error 0.01 mm over 79 views; with 0.15 px the mean NEES is 2.9 for 3 expected), from the
-  /// bore's shading next to the rim that the quadratic interior model does not follow; the fit
-  /// itself says 0.01-0.03 px (noise only). 0 = fit only.
-  double extra_sigma_px = 0.15;
+  /// the fit does not see. Default 0.10 px: with the rim model and the bore interior
+  /// (hole_detection.hpp) the rendered default scene at 0.9-1.1 m gives per-image centre
+  /// errors of 0.09-0.11 px RMS per coordinate (vision_find_bench 100 view), nearly
+  /// independent between the images and of mean below 0.03 px; the fit itself says
+  /// 0.02-0.04 px (noise only), so sqrt(0.10^2 - 0.03^2) ~ 0.1 px is the model's share.
+  /// Measured with it: mean NEES 2.7 for 3 expected, 95% inside the chi-square(3) 95%
+  /// bound. At the default robot state the calibration's error, which no covariance here
+  /// includes, dominates (see "Accuracy"). 0 = fit only.
+  double extra_sigma_px = 0.10;
   /// Manual mode: 1-sigma error of a clicked pixel, px.
   double manual_sigma_px = 1.0;
   /// Step 3 of the file comment.
@@ -160,6 +170,12 @@ struct FindOptions {
   /// prior's depth sigma is sqrt(prior_sigma_m^2 + (z^2 / (f b) * this)^2). Default 2 px
   /// (cx errors of 1.5 px per camera).
   double calibration_disparity_sigma_px = 2.0;
+  /// Step 2: a pair whose two rim fits leave residuals (model_rms_dn) in a ratio above this
+  /// is refused, the worse fit rejected. The two images of one hole have the same noise and
+  /// a similar mismatch of the bore model: measured at most 1.95 over 100 views at 1 m and
+  /// 1.5 at the default robot state (vision_find_bench); the held bolt's end over the rim in
+  /// one image (InsertBolt draw 42 of the former ready pose) gives 4.
+  double max_model_rms_ratio = 2.5;
   /// Candidate pairs refined at most before giving up.
   int max_pairs_tried = 6;
   /// Step 2b: when no pair passes, a hole accepted in one image is matched into the other.

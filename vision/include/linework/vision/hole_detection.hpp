@@ -13,19 +13,43 @@
 // Rim model (HoleDetectionMethod::kRimModel, the default). Instead of edge points, the
 // whole patch around the rim is fitted with an intensity model, so that every pixel
 // counts and a rim with contrast on one side only still pins the ellipse:
-//   I(x) = F (1 - w(x)) + P(u, v) w(x),  w(x) = Phi(-d(x) / sigma_e)
+//   I(x) = F (1 - w(x)) + P(x) w(x),  w(x) = Phi(-d(x) / sigma_e)
 // with d(x) the radial distance of pixel x to the ellipse (negative inside), sigma_e the
-// rim's blur (optics, anti-aliasing, resampling), F the face level, and P a quadratic
-// polynomial in the ellipse's normalised coordinates (u, v) (the bore's shading: a lit
-// and a shadowed side). The patch is every pixel inside the start ellipse or at most
-// max(3, 0.7 a) px outside it (enough face to fix F).
+// rim's blur (optics, anti-aliasing, resampling), F the face level, and P the interior.
+// The patch is every pixel inside the start ellipse or at most max(3, 0.7 a) px outside
+// it (enough face to fix F).
+// Interior model P (options.interior):
+//  - kBore (default): the bore wall. A ray that enters the rim at a point of the face
+//    travels, in the face plane, along the line of sight's projection onto the face, and
+//    meets the wall (or, seen nearly along the axis, the exit) at the wall point of the same
+//    coordinate across that direction. So the interior is constant along the image of that
+//    direction (options.shading_angle_rad, from Find's prior; NaN: the minor axis, which is
+//    that image for an affine camera), and varies across it only through the wall point's
+//    azimuth phi, sin(phi) = s (s the coordinate across, normalised to [-1, 1] by the
+//    ellipse's half-width). With directional lights without shadows (the renderer's
+//    headlight and sun) a Lambert wall is max(0, l . n(phi)) per light: cos(phi) for the
+//    headlight (dark where the wall is seen edge-on, s = +-1), a clamped cosine of phi for
+//    the sun. P = c0 + sum_k (a_k sin(k phi) + b_k cos(k phi)), k = 1..3, + c t (t the
+//    normalised coordinate along the lines: perspective); the clamped cosine's Fourier
+//    series beyond k = 3 is below 3% of its amplitude. In u alone these are not
+//    polynomials (cos(phi) = sqrt(1 - s^2) is steep at s = +-1), which is why a quadratic
+//    in (u, v) put the centre 0.1-0.2 px off, up to 1 px where one half of the bore was
+//    lit brighter than the face and the other dark. For a through-hole seen nearly along
+//    its axis, or a blind hole's floor, options.exit_offset_px / exit_scale place the exit
+//    rim (its ellipse, moved and scaled) and, where it overlaps the entry, the background
+//    (floor) seen through it is one more constant: P (1 - w_exit) + B w_exit.
+//  - kQuadratic: a quadratic polynomial in the ellipse's normalised coordinates (u, v).
 //  a. Coarse search: the predicted shape at centres within search_radius_px (grid step
 //     0.5 px, 1 px beyond a 12 px radius) and 5 scales in +-size_tolerance; per candidate F
 //     and an affine P are solved by linear least squares (sigma_e = 0.7 px) and the score is
-//     (explained energy per pixel) x (explained fraction of the patch variance), which
-//     favours a hole alone in a uniform face over a strong but ill-fitting structure (an
-//     edge of the crossarm). Up to max_candidates maxima at least a semi-axis apart are
-//     kept (HoleDetection::candidates); Find pairs them across the two images.
+//     the explained energy over the residual energy plus (4 grey levels)^2 per pixel: a hole
+//     in a uniform face leaves noise, a straight edge (the crossarm's border) leaves the
+//     half of the ring that is not the face level, however strong. The former score
+//     (explained energy per pixel x explained fraction) ranked the strong edge first: in 15
+//     of 100 views at 1 m (vision_find_bench) the crossarm's top or end edge took all the
+//     candidates of one image and the hole was not found. Up to max_candidates
+//     maxima at least a semi-axis apart are kept (HoleDetection::candidates); Find pairs
+//     them across the two images.
 //  b. Fine fit (refineHole): Levenberg-Marquardt on the geometry (centre, sigma_e, and the
 //     semi-major axis when a >= fit_scale_min_px, the axis ratio and angle when b >=
 //     free_shape_min_px, else those stay the start's) with F and P eliminated by variable
@@ -33,13 +57,15 @@
 //     (k = 2 robust sigmas) in 3 rounds keep other structures in the patch from pulling.
 //  c. Covariance of the centre: s^2 (J^T W J)^-1 (centre block), J the numeric Jacobian of
 //     the projected residual (Golub-Pereyra), s^2 the weighted residual variance; it
-//     sees image noise only (0.01-0.03 px at 1 m), not the model's mismatch to the bore.
+//     sees image noise only (0.02-0.04 px at 1 m), not the model's mismatch to the bore
+//     (find.hpp adds that).
 //  d. Acceptance: rim contrast (RMS of P - F along the rim) >= min_contrast_dn; size and
 //     shape as in step 6 below; RMS residual <= max_model_rms_dn; centre inside the search
 //     region. A blank region: kNotFound "no rim contrast near the predicted hole ...".
-// Known limit: an interior with a SHARP boundary between the lit and shadowed bore (a step,
-// which the quadratic P cannot follow) can pull a 3 px ellipse by several pixels; on the
-// rendered scene the boundary is soft and the fit is within 0.6 px (vision_find_bench).
+// Known limit: the bore model is exact for an affine camera and directional lights without
+// shadows; the rendered scene adds MSAA edge quantisation, the 32-sided bore's facets and
+// perspective. Measured (vision_find_bench, 1 m views): 0.08-0.12 px RMS per centre
+// coordinate, nearly independent between the two images (find.hpp, "Accuracy").
 //
 // Edge method (HoleDetectionMethod::kEdges, steps 1-6):
 //  1. Grey image (mean of the channels), Gaussian blur sigma = options.blur_sigma_px
@@ -136,6 +162,12 @@ enum class HoleDetectionMethod {
   kEdges,     ///< Edge points + Sampson ellipse fit (steps 1-6 above).
 };
 
+/// Interior model of the rim-model fine fit; see the file comment.
+enum class HoleInteriorModel {
+  kBore,       ///< Shading of the bore wall by its azimuth (default; file comment).
+  kQuadratic,  ///< Quadratic polynomial in (u, v).
+};
+
 struct HoleDetectionOptions {
   HoleDetectionMethod method = HoleDetectionMethod::kRimModel;
   double blur_sigma_px = 0.8;         ///< Gaussian pre-blur, px (0: none). kEdges only.
@@ -155,6 +187,16 @@ struct HoleDetectionOptions {
   double free_shape_min_px = 5.0;  ///< Axis ratio and angle fitted when b >= this, else fixed.
   double fit_scale_min_px = 2.0;   ///< Size fitted when a >= this, else the start's (prior).
   int max_candidates = 6;          ///< Coarse candidates kept (non-maximum suppressed).
+  HoleInteriorModel interior = HoleInteriorModel::kBore;  ///< Fine fit's interior model.
+  /// kBore: image angle (from +u towards +v) of the lines of constant bore shading, the
+  /// image of the line of sight projected onto the face; NaN: the start's minor axis.
+  double shading_angle_rad = std::numeric_limits<double>::quiet_NaN();
+  /// kBore, through-hole: where the exit rim is seen, relative to the entry rim: its centre
+  /// minus the entry's (px; NaN: no exit) and its size over the entry's. When the two
+  /// overlap, the background seen through the exit is a term of the interior.
+  Eigen::Vector2d exit_offset_px =
+      Eigen::Vector2d::Constant(std::numeric_limits<double>::quiet_NaN());
+  double exit_scale = 1.0;
 
   /// True when usable; on false `why` says which field is wrong.
   bool isValid(std::string* why = nullptr) const;
@@ -167,7 +209,7 @@ std::string_view toString(HoleDetectionStatus status);
 struct HoleCandidate {
   Eigen::Vector2d centre_px = Eigen::Vector2d::Zero();
   double scale = 1.0;  ///< Of the predicted ellipse.
-  double score = 0.0;  ///< Explained energy x explained fraction of the patch, grey levels^2.
+  double score = 0.0;  ///< Explained over residual energy (+ a floor), step a.
 };
 
 struct HoleDetection {
