@@ -75,3 +75,9 @@ add_dependencies(datasets_replay_bench linework)
 add_executable(vision_pose_refinement_bench vision_pose_refinement_bench.cpp)
 target_link_libraries(vision_pose_refinement_bench PRIVATE linework::vision linework::sim)
 target_include_directories(vision_pose_refinement_bench PRIVATE ${PROJECT_SOURCE_DIR}/tests)
+
+# Vision (cloud registration): the crossarm assembly registered to the SGBM cloud
+# of one rendered stereo pair from seeded 10-20 mm / 1-2 deg priors; the tracker started there.
+add_executable(vision_cloud_registration_bench vision_cloud_registration_bench.cpp)
+target_link_libraries(vision_cloud_registration_bench PRIVATE linework::vision linework::sim)
+target_include_directories(vision_cloud_registration_bench PRIVATE ${PROJECT_SOURCE_DIR}/tests)

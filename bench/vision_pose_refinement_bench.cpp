@@ -22,6 +22,7 @@
 #include <linework/vision/find.hpp>
 #include <linework/vision/overlay.hpp>
 
+#include "sample_stats.hpp"
 #include "vision/pose_refinement_sim.hpp"
 
 namespace lw = linework;
@@ -30,22 +31,7 @@ namespace {
 
 double cpuMs() { return 1e3 * double(std::clock()) / CLOCKS_PER_SEC; }
 
-struct Stats {
-  std::vector<double> v;
-  void add(double x) { v.push_back(x); }
-  std::string text(int digits = 3) {
-    if (v.empty()) return "n/a";
-    std::sort(v.begin(), v.end());
-    double mean = 0;
-    for (double x : v) mean += x;
-    mean /= v.size();
-    const double p95 = v[std::min(v.size() - 1, static_cast<std::size_t>(0.95 * v.size()))];
-    char buf[160];
-    std::snprintf(buf, sizeof(buf), "mean %.*f p95 %.*f max %.*f", digits, mean, digits, p95,
-                  digits, v.back());
-    return buf;
-  }
-};
+using Stats = linework::bench::SampleStats;
 
 double angleDeg(const Eigen::Vector3d& a, const Eigen::Vector3d& b) {
   return std::atan2(a.cross(b).norm(), a.dot(b)) * 180.0 / M_PI;

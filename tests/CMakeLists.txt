@@ -106,3 +106,8 @@ linework_add_test(apps_run_cli_test SOURCES apps/run_cli_test.cpp
 # from the Environment DB prior, seeded default perturbations; refusals; findHole with it.
 linework_add_test(vision_pose_refinement_test SOURCES vision/pose_refinement_test.cpp
                   DEPS linework::vision linework::sim LABELS vision)
+
+# Vision (cloud registration): the model registered to the SGBM stereo cloud
+# (degeneracy kept at the prior, refusals), on synthetic clouds and the rendered scene.
+linework_add_test(vision_cloud_registration_test SOURCES vision/cloud_registration_test.cpp
+                  DEPS linework::vision linework::sim LABELS vision)

@@ -12,6 +12,8 @@ linework_add_module(vision
     src/tracker_visp.cpp
     src/tracker_model.cpp
     src/pose_refinement.cpp
+    # model registered to the stereo point cloud (tracker initialisation)
+    src/cloud_registration.cpp
     src/apriltag.cpp
     src/overlay.cpp
   PUBLIC_DEPS linework::models linework::calibration

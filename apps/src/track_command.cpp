@@ -4,13 +4,17 @@
 //   linework track --images PATTERN [--right-images PATTERN --calib stereo.yaml]
 //                  [--intrinsics fx,fy,cx,cy | --camera FILE] --model FILE.cao
 //                  [--config FILE.xml] [--features edge,klt,depth] --init-pose FILE
-//                  --first N --last M --out poses.csv [--overlay DIR]
+//                  --first N --last M --out poses.csv [--overlay DIR] [--init-cloud]
 //
 // PATTERN is printf-style with one integer conversion (Images/Image_%04d.pgm). The
 // init-pose file holds a 4x4 row-major T_cam_obj in metres (models::parseMatrixText).
 // poses.csv: header `frame,tx,ty,tz,qx,qy,qz,qw,status`, one line per frame, T_cam_obj
 // of the (left) camera in metres and a unit quaternion, status as vision::toString.
 // On a loss the tracker re-initialises from the last good pose (else the init pose).
+// --init-cloud (stereo): the first frame's pose, and every re-initialisation, is first
+// registered to the pair's stereo point cloud from that pose (vision/cloud_registration.hpp:
+// SGBM, point-to-plane ICP keeping the pose along directions the cloud does not fix); when
+// the registration refuses, the reason is printed and the pose itself is used.
 // Every image is checked to exist before tracking starts, so a missing one is reported
 // (exit 2) before anything is written. Exit 0 when every frame is tracked, 1 otherwise.
 #include <unistd.h>
@@ -27,6 +31,7 @@
 #include <linework/models/errors.hpp>
 #include <linework/models/mesh.hpp>
 #include <linework/models/pose.hpp>
+#include <linework/vision/cloud_registration.hpp>
 #include <linework/vision/overlay.hpp>
 #include <linework/vision/tracker.hpp>
 
@@ -50,6 +55,7 @@ struct TrackArgs {
   int last = -1;
   std::string out;
   std::string overlay;
+  bool init_cloud = false;
 };
 
 std::string framePath(const std::string& pattern, int frame) {
@@ -71,6 +77,9 @@ int runTrack(const TrackArgs& args) {
   }
   if (!args.intrinsics.empty() && !args.camera.empty()) {
     throw std::invalid_argument("give --intrinsics or --camera, not both");
+  }
+  if (args.init_cloud && !stereo) {
+    throw std::invalid_argument("--init-cloud needs a stereo pair (--right-images, --calib)");
   }
   if (args.first < 0 || args.last < args.first) {
     throw std::invalid_argument("--first and --last must satisfy 0 <= first <= last (got " +
@@ -134,6 +143,21 @@ int runTrack(const TrackArgs& args) {
   tracker->setPosePrior([&](const models::Image&, const std::optional<Eigen::Isometry3d>& last) {
     return std::optional<Eigen::Isometry3d>(last ? *last : T_cam_obj_init);
   });
+  // --init-cloud: the pose registered to the stereo cloud, else the pose itself.
+  const vision::SurfaceSamples surface =
+      args.init_cloud ? vision::sampleSurface(cao, 0.005) : vision::SurfaceSamples{};
+  const auto registered = [&](const models::StereoFrame& frame, const Eigen::Isometry3d& start) {
+    const auto r = vision::registerModelToStereo(*rig, frame, surface, start);
+    std::cerr << "frame " << frame.index << ": " << r.cloud.report() << "; " << r.summary.report()
+              << (r.ok() ? "" : " (using the pose itself)") << "\n";
+    return r.ok() ? r.summary.T_cam_obj : start;
+  };
+  if (args.init_cloud) {
+    tracker->setStereoPosePrior(
+        [&](const models::StereoFrame& frame, const std::optional<Eigen::Isometry3d>& last) {
+          return std::optional<Eigen::Isometry3d>(registered(frame, last ? *last : T_cam_obj_init));
+        });
+  }
   if (!args.overlay.empty()) std::filesystem::create_directories(args.overlay);
 
   std::ostringstream csv;
@@ -148,8 +172,10 @@ int runTrack(const TrackArgs& args) {
     if (stereo) frame.right = vision::readImageFile(framePath(args.right_images, k));
     vision::TrackedPose pose;
     if (k == args.first) {
-      pose = stereo ? tracker->initFromPose(frame, T_cam_obj_init)
-                    : tracker->initFromPose(frame.left, T_cam_obj_init);
+      pose = stereo
+                 ? tracker->initFromPose(
+                       frame, args.init_cloud ? registered(frame, T_cam_obj_init) : T_cam_obj_init)
+                 : tracker->initFromPose(frame.left, T_cam_obj_init);
     } else {
       pose = stereo ? tracker->track(frame) : tracker->track(frame.left);
     }
@@ -213,6 +239,9 @@ void addTrackCommand(CLI::App& app, CommandSet& commands) {
   track->add_option("--last", args->last, "Last frame number")->required();
   track->add_option("--out", args->out, "poses.csv to write")->required();
   track->add_option("--overlay", args->overlay, "Folder for overlay PNGs (wireframe on image)");
+  track->add_flag("--init-cloud", args->init_cloud,
+                  "Stereo: register the model to the stereo point cloud (SGBM + ICP) from the "
+                  "init pose, and on each re-initialisation");
   commands.add(track, [args] { return runTrack(*args); });
 }
 

@@ -193,3 +193,33 @@ TEST(TrackCli, PatternWithoutAFrameNumberIsRefused) {
   EXPECT_EQ(r.status, 2) << r.output;
   EXPECT_THAT(r.output, HasSubstr("exactly one integer conversion"));
 }
+
+TEST(TrackCli, InitCloudNeedsAStereoPair) {
+  Data& d = Data::get();
+  const auto r = runLinework(baseArgs(d) + " --intrinsics 554.2562584220407,554.2562584220407," +
+                             "319.5,239.5 --init-cloud --out " + (d.dir / "c.csv").string());
+  EXPECT_EQ(r.status, 2) << r.output;
+  EXPECT_THAT(r.output, HasSubstr("--init-cloud needs a stereo pair (--right-images, --calib)"));
+  EXPECT_FALSE(std::filesystem::exists(d.dir / "c.csv"));
+}
+
+// --init-cloud registers the first frame's pose to the stereo cloud (or, refused, says so
+// and keeps the pose) and tracks from there: the same 5 mm bound as the stereo test above
+// (the tracker's sub-pixel edges, not the cloud, set the tracked pose).
+TEST(TrackCli, InitCloudRegistersTheFirstFrameAndTracks) {
+  Data& d = Data::get();
+  const auto out = (d.dir / "poses_cloud.csv").string();
+  const auto r = runLinework("track --images " + (d.dir / "seq" / "left" / "%06d.png").string() +
+                             " --right-images " + (d.dir / "seq" / "right" / "%06d.png").string() +
+                             " --calib " + kCalib + " --model " + d.model + " --init-pose " +
+                             d.init_pose + " --first 0 --last 2 --init-cloud --out " + out);
+  ASSERT_EQ(r.status, 0) << r.output;
+  EXPECT_THAT(r.output, HasSubstr("frame 0: "));
+  EXPECT_THAT(r.output, HasSubstr("tracked 3 of 3 frames (stereo"));
+  const auto rows = lines(out);
+  ASSERT_EQ(rows.size(), 4u);
+  for (int k = 0; k <= 2; ++k) {
+    const Eigen::Isometry3d T = pose(numbers(rows[k + 1]), 1);
+    EXPECT_LT((T.translation() - d.truth[k].translation()).norm(), 0.005) << "frame " << k;
+  }
+}

@@ -402,6 +402,8 @@ struct ModelTracker::Impl {
   bool depth_loaded = false;
   std::optional<Eigen::Isometry3d> last_good;
   PosePrior prior;
+  StereoPosePrior stereo_prior;
+  const models::StereoFrame* stereo_frame = nullptr;  // the frame track() is on, if stereo
   TrackDiagnostics diag;
   detail::ModelGeometry geometry;
 
@@ -693,7 +695,13 @@ struct ModelTracker::Impl {
 
   TrackedPose tryPrior(const models::Image& left) {
     std::optional<Eigen::Isometry3d> guess;
-    if (prior) {
+    if (stereo_prior && stereo_frame) {
+      try {
+        guess = stereo_prior(*stereo_frame, last_good);
+      } catch (const std::exception& e) {
+        return failed(TrackStatus::kLost, std::string("pose prior failed: ") + e.what());
+      }
+    } else if (prior) {
       try {
         guess = prior(left, last_good);
       } catch (const std::exception& e) {
@@ -740,7 +748,7 @@ struct ModelTracker::Impl {
       } else {
         const std::string first_reason = diag.message;
         initialised = false;
-        if (options.reinitialise_on_loss && prior) {
+        if (options.reinitialise_on_loss && (prior || (stereo_prior && stereo_frame))) {
           pose = tryPrior(left);
           if (pose.status != TrackStatus::kOk) diag.message = first_reason + "; " + diag.message;
         }
@@ -855,10 +863,19 @@ TrackedPose ModelTracker::initFromClicks(const models::Image& image, const std::
 
 void ModelTracker::setPosePrior(PosePrior prior) { impl_->prior = std::move(prior); }
 
+void ModelTracker::setStereoPosePrior(StereoPosePrior prior) {
+  impl_->stereo_prior = std::move(prior);
+}
+
 TrackedPose ModelTracker::track(const models::StereoFrame& frame) {
+  impl_->stereo_frame = impl_->is_stereo ? &frame : nullptr;
   try {
-    return impl_->trackFrame(frame.left, &frame.right, &frame.depth_left, frame.stamp_s);
+    TrackedPose pose =
+        impl_->trackFrame(frame.left, &frame.right, &frame.depth_left, frame.stamp_s);
+    impl_->stereo_frame = nullptr;
+    return pose;
   } catch (const std::exception& e) {
+    impl_->stereo_frame = nullptr;
     impl_->initialised = false;
     return impl_->failed(TrackStatus::kLost, e.what());
   }

@@ -206,6 +206,12 @@ struct ImageShiftSearch {
 using PosePrior = std::function<std::optional<Eigen::Isometry3d>(
     const models::Image& left, const std::optional<Eigen::Isometry3d>& last_good)>;
 
+/// A re-initialisation source that sees the whole stereo frame (both images: e.g. the
+/// model registered to the frame's stereo point cloud, cloud_registration.hpp's
+/// stereoCloudPosePrior). Same contract as PosePrior.
+using StereoPosePrior = std::function<std::optional<Eigen::Isometry3d>(
+    const models::StereoFrame& frame, const std::optional<Eigen::Isometry3d>& last_good)>;
+
 /// Model-based tracker of one object (one .cao model), mono or stereo.
 class ModelTracker {
  public:
@@ -241,6 +247,9 @@ class ModelTracker {
   /// Re-initialisation source used on loss (and before the first frame when not
   /// initialised). Empty function = none.
   void setPosePrior(PosePrior prior);
+  /// Stereo re-initialisation source; when set, track(StereoFrame) asks it instead of the
+  /// PosePrior (which mono frames still use). Empty function = none.
+  void setStereoPosePrior(StereoPosePrior prior);
 
   /// Tracks one frame (stereo: left and right; depth_left used when kDepthFeature is on
   /// and it is not empty). Never throws.
