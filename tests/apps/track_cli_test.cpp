@@ -73,8 +73,13 @@ struct Data {
     dir = std::filesystem::temp_directory_path() /
           ("linework_track_cli_" + std::to_string(::getpid()));
     std::filesystem::remove_all(dir);
+    // The sequence is set-up, not the code under test (tests/datasets covers `dataset
+    // synth`, leak checks included): its leak check is off. Under the ASan+UBSan suite with
+    // two tests at a time, LeakSanitizer's own tracer crashed (signal 11) at the synth's
+    // exit in both TrackCli tests of one .ci/run (2026-12-18) after the data were written.
     const auto r =
-        runLinework("dataset synth --sweep default --rate 2 --out " + (dir / "seq").string());
+        runLinework("dataset synth --sweep default --rate 2 --out " + (dir / "seq").string(),
+                    "ASAN_OPTIONS=detect_leaks=0");
     EXPECT_EQ(r.status, 0) << r.output;
     std::map<int, Eigen::Isometry3d> left, obj;
     const auto gt = lines((dir / "seq" / "groundtruth" / "poses.csv").string());

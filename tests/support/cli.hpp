@@ -15,9 +15,11 @@ struct CliResult {
   std::string output;  ///< stdout and stderr together.
 };
 
-/// `linework <args>` through the shell (quote arguments with spaces yourself).
-inline CliResult runLinework(const std::string& args) {
-  const std::string cmd = std::string(LINEWORK_EXE) + " " + args + " 2>&1";
+/// `linework <args>` through the shell (quote arguments with spaces yourself); `env`,
+/// when given, is put before it (VAR=value ...) for that one run.
+inline CliResult runLinework(const std::string& args, const std::string& env = "") {
+  const std::string cmd =
+      (env.empty() ? "" : env + " ") + std::string(LINEWORK_EXE) + " " + args + " 2>&1";
   CliResult r;
   FILE* pipe = popen(cmd.c_str(), "r");
   if (!pipe) return r;
