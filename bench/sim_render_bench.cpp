@@ -91,8 +91,8 @@ Fixture makeFixture(int multisamples, int shadow_map_px) {
     f.scene_label = "stand-in scene";
   }
   lw::sim::RendererOptions options;
-  options.max_width_px = 1024;
-  options.max_height_px = 768;
+  options.max_width_px = 2048;  // the x2 supersampled ideal render of the stereo pair
+  options.max_height_px = 2048;
   options.multisamples = multisamples;
   options.shadows = shadow_map_px > 0;
   options.shadow_map_px = shadow_map_px;
@@ -119,7 +119,8 @@ std::string shadowLabel(std::int64_t shadow_map_px) {
   return shadow_map_px > 0 ? ", shadow map " + std::to_string(shadow_map_px) : ", no shadows";
 }
 
-/// Arguments: [distortion 0/1, noise sigma, depth 0/1, multisamples, shadow map px (0: off)].
+/// Arguments: [distortion 0/1, noise sigma, depth 0/1, multisamples, shadow map px (0: off),
+/// supersampling].
 void BM_StereoPair(benchmark::State& state) {
   const bool distorted = state.range(0) != 0;
   const double sigma = static_cast<double>(state.range(1));
@@ -127,6 +128,7 @@ void BM_StereoPair(benchmark::State& state) {
   lw::sim::SimStereoCameraOptions options;
   options.pixel_noise_sigma = sigma;
   options.depth = state.range(2) != 0;
+  options.supersampling = static_cast<int>(state.range(5));
   lw::sim::SimStereoCamera camera(
       *f.world, *f.renderer,
       {shippedRig(distorted), shippedRig(distorted), f.frame, Eigen::Isometry3d::Identity()},
@@ -143,7 +145,8 @@ void BM_StereoPair(benchmark::State& state) {
       benchmark::Counter(static_cast<double>(state.iterations()), benchmark::Counter::kIsRate);
   state.SetLabel(f.scene_label + (distorted ? ", distorted" : ", ideal") +
                  (sigma > 0 ? ", noise" : "") + (options.depth ? ", depth" : "") + ", MSAA " +
-                 std::to_string(state.range(3)) + shadowLabel(state.range(4)));
+                 std::to_string(state.range(3)) + shadowLabel(state.range(4)) + ", supersampling " +
+                 std::to_string(options.supersampling));
 }
 
 /// One ideal 640 x 480 image (no SimStereoCamera), for the share of the renderer.
@@ -180,14 +183,15 @@ BENCHMARK(BM_RenderPinhole)
     ->Unit(benchmark::kMillisecond)
     ->UseRealTime();
 BENCHMARK(BM_StereoPair)
-    ->ArgNames({"distort", "sigma", "depth", "msaa", "shadow_px"})
-    ->Args({0, 0, 0, 4, 1024})  // the defaults of RendererOptions
-    ->Args({1, 2, 0, 4, 1024})
-    ->Args({1, 2, 1, 4, 1024})
-    ->Args({0, 0, 0, 4, 0})
-    ->Args({1, 2, 0, 4, 0})
-    ->Args({0, 0, 0, 0, 0})
-    ->Args({1, 2, 0, 0, 0})
+    ->ArgNames({"distort", "sigma", "depth", "msaa", "shadow_px", "ss"})
+    ->Args({0, 0, 0, 4, 1024, 2})  // the defaults of RendererOptions, SimStereoCameraOptions
+    ->Args({1, 2, 0, 4, 1024, 2})
+    ->Args({1, 2, 1, 4, 1024, 2})
+    ->Args({1, 2, 0, 4, 1024, 1})
+    ->Args({0, 0, 0, 4, 0, 2})
+    ->Args({1, 2, 0, 4, 0, 2})
+    ->Args({1, 2, 0, 4, 0, 1})
+    ->Args({1, 2, 0, 0, 0, 1})
     ->Unit(benchmark::kMillisecond)
     ->UseRealTime();
 

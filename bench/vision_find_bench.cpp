@@ -10,7 +10,8 @@
 //   default-verbose]   (run from the source tree)
 // Environment: LINEWORK_FIND_INTERIOR=quadratic runs the former quadratic interior model of
 // the rim fit; LINEWORK_FIND_DUMP=<trial> writes that view trial's images to
-// /tmp/find_dump_<trial>_{L,R}.ppm.
+// /tmp/find_dump_<trial>_{L,R}.ppm; LINEWORK_FIND_ONLY=<trial> runs that view trial alone
+// (the statistics are then of it alone).
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
@@ -199,7 +200,10 @@ int main(int argc, char** argv) {
     rng.seed(20261213);
     for (int trial = 0; trial < n; ++trial) {
       const Eigen::Isometry3d T_world_left = sim.randomViewpoint(rng);
-      const auto frame = sim.grab(T_world_left, 2.0, 1000 + trial);
+      const char* only = std::getenv("LINEWORK_FIND_ONLY");
+      const bool skip = only && std::atoi(only) != trial;
+      const auto frame =
+          skip ? linework::models::StereoFrame{} : sim.grab(T_world_left, 2.0, 1000 + trial);
       lv::TrackedPose arm;
       arm.object = "CrossArm";
       arm.frame = "world";
@@ -214,6 +218,7 @@ int main(int argc, char** argv) {
       arm.covariance.setZero();
       arm.covariance.diagonal() << 2.5e-7, 2.5e-7, 2.5e-7, std::pow(0.2 * M_PI / 180, 2),
           std::pow(0.2 * M_PI / 180, 2), std::pow(0.2 * M_PI / 180, 2);
+      if (skip) continue;
       const lv::FindOptions options = benchOptions();
       const auto r = lv::findHole(sim.rig, frame.left, frame.right, sim.nominal,
                                   linework::testing::FindSim::kFeature, T_world_left, options,
@@ -240,7 +245,12 @@ int main(int argc, char** argv) {
           std::printf("\n");
         }
       }
-      if (!r.ok()) continue;
+      if (!r.ok()) {
+        if (!verbose_view)
+          std::printf("  %s trial %d: not found: %s\n", mode == 1 ? "tracked" : "stereo", trial,
+                      r.summary.message.c_str());
+        continue;
+      }
       ++found;
       const Eigen::Vector3d e = r.centre_world.p_m - truth;
       if (mode == 0) {
@@ -287,6 +297,15 @@ int main(int argc, char** argv) {
                       return std::string(b);
                     }()
                         .c_str());
+      if (e.norm() > 1e-3)  // every miss of the goal, with its report
+        std::printf(
+            "  %s trial %d: %.2f mm off: %s; rim fits: a L %.2f R %.2f px, rms L %.2f R %.2f "
+            "DN, matched L %d R %d\n",
+            mode == 1 ? "tracked" : "stereo", trial, 1e3 * e.norm(), r.summary.report().c_str(),
+            r.summary.left.detection.ellipse.semi_major_px,
+            r.summary.right.detection.ellipse.semi_major_px, r.summary.left.detection.model_rms_dn,
+            r.summary.right.detection.model_rms_dn, r.summary.left.matched,
+            r.summary.right.matched);
       errors.push_back(e.norm());
       depth_errors.push_back(std::abs((T_world_left.linear().transpose() * e).z()));
       within += e.norm() <= 1e-3;

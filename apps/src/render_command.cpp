@@ -261,9 +261,10 @@ int render(const RenderArgs& args) {
     rig.left = rescaled(rig.left, width, height);
     rig.right = rescaled(calib.rig.right, width, height);
     sim::RendererOptions options;
-    // Room for the ideal image that the lens distortion samples (larger than the output).
-    options.max_width_px = std::max(64, 2 * width);
-    options.max_height_px = std::max(64, 2 * height);
+    // Room for the ideal image that the lens distortion samples (larger than the output),
+    // supersampled x2 (SimStereoCameraOptions::supersampling).
+    options.max_width_px = std::max(64, 4 * width);
+    options.max_height_px = std::max(64, 4 * height);
     sim::Renderer renderer(world, options);
     sim::SimStereoCamera camera(world, renderer,
                                 {rig, rig, robot.stereo->frame, Eigen::Isometry3d::Identity()});

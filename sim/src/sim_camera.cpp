@@ -27,6 +27,10 @@ std::string SimStereoCameraOptions::validate() const {
     return "SimStereoCameraOptions: latency_frames must be in [0, 1000], got " +
            std::to_string(latency_frames);
   }
+  if (supersampling < 1 || supersampling > 4) {
+    return "SimStereoCameraOptions: supersampling must be 1, 2, 3 or 4, got " +
+           std::to_string(supersampling);
+  }
   return {};
 }
 
@@ -134,6 +138,8 @@ struct CameraPipeline {
   cv::Mat map_linear_xy;    // CV_16SC2: integer part of the bilinear map (OpenCV fixed point)
   cv::Mat map_linear_frac;  // CV_16UC1: its 1/32 px fraction index
   cv::Mat map_nearest;      // CV_16SC2: the nearest-neighbour map for depth
+  int supersampling = 1;    // the ideal render and the bilinear map are this much finer
+  cv::Mat fine;             // CV_8UC3: the remapped image before the box average (s > 1)
   cv::Mat valid;            // CV_8UC1: 255 valid, 0 not
   int invalid_count = 0;
   models::Image ideal;  // reused buffers
@@ -143,7 +149,8 @@ struct CameraPipeline {
 };
 
 /// Builds the map of sim_camera.hpp for one camera; `max_w`, `max_h` bound the render.
-void buildDistortionMap(CameraPipeline& pipe, int max_w, int max_h, const char* name) {
+void buildDistortionMap(CameraPipeline& pipe, int max_w, int max_h, const char* name,
+                        int supersampling) {
   const models::PinholeCamera& cam = pipe.true_camera;
   const int w = cam.width();
   const int h = cam.height();
@@ -185,26 +192,44 @@ void buildDistortionMap(CameraPipeline& pipe, int max_w, int max_h, const char* 
   const double cy_r = std::ceil(-min_y) + 1.0;
   const int w_r = static_cast<int>(std::ceil(max_x + cx_r)) + 2;
   const int h_r = static_cast<int>(std::ceil(max_y + cy_r)) + 2;
-  if (w_r > max_w || h_r > max_h) {
+  // Supersampled: the same field of view with s x s render pixels per pixel, so a
+  // coordinate x of the 1x render is s (x + 1/2) - 1/2 in the fine one.
+  const int s = supersampling;
+  if (s * w_r > max_w || s * h_r > max_h) {
     throw std::invalid_argument(
-        std::string("SimStereoCamera: the ") + name +
-        " camera's distortion needs an ideal render of " + std::to_string(w_r) + " x " +
-        std::to_string(h_r) + " px, larger than the renderer's " + std::to_string(max_w) + " x " +
-        std::to_string(max_h) + " px buffer (raise RendererOptions::max_width_px/max_height_px)");
+        std::string("SimStereoCamera: the ") + name + " camera needs an ideal render of " +
+        std::to_string(s * w_r) + " x " + std::to_string(s * h_r) + " px (distortion margin" +
+        (s > 1 ? ", supersampling " + std::to_string(s) : std::string()) +
+        "), larger than the renderer's " + std::to_string(max_w) + " x " + std::to_string(max_h) +
+        " px buffer (raise RendererOptions::max_width_px/max_height_px)");
   }
-  pipe.render_camera.emplace(w_r, h_r, f_r, f_r, cx_r, cy_r);
+  pipe.render_camera.emplace(s * w_r, s * h_r, s * f_r, s * f_r, s * (cx_r + 0.5) - 0.5,
+                             s * (cy_r + 0.5) - 0.5);
   for (int v = 0; v < h; ++v) {
     for (int u = 0; u < w; ++u) {
       const size_t i = static_cast<size_t>(v) * w + u;
       const bool ok = pipe.valid.at<std::uint8_t>(v, u) != 0;
       // Invalid pixels sample far outside: BORDER_CONSTANT makes them 0.
-      map_x.at<float>(v, u) = ok ? static_cast<float>(xr[i] + cx_r) : -10.0f;
-      map_y.at<float>(v, u) = ok ? static_cast<float>(yr[i] + cy_r) : -10.0f;
+      map_x.at<float>(v, u) = ok ? static_cast<float>(s * (xr[i] + cx_r + 0.5) - 0.5) : -10.0f;
+      map_y.at<float>(v, u) = ok ? static_cast<float>(s * (yr[i] + cy_r + 0.5) - 0.5) : -10.0f;
     }
   }
-  cv::convertMaps(map_x, map_y, pipe.map_linear_xy, pipe.map_linear_frac, CV_16SC2, false);
   cv::Mat unused;
   cv::convertMaps(map_x, map_y, pipe.map_nearest, unused, CV_16SC2, true);
+  pipe.supersampling = s;
+  if (s > 1) {
+    // The s x s sub-pixel centres (u - 1/2 + (i + 1/2) / s) are where cv::resize's linear
+    // interpolation puts the fine grid's centres; the map is smooth (its second difference
+    // is ~1e-4 px per px^2 for this lens), so interpolating it errs by ~1e-5 px. Near an
+    // invalid pixel the interpolation mixes in its -10 marker: those sub-samples fall
+    // outside (0) and the output pixel is masked below anyway.
+    cv::Mat fx, fy;
+    cv::resize(map_x, fx, cv::Size(s * w, s * h), 0, 0, cv::INTER_LINEAR);
+    cv::resize(map_y, fy, cv::Size(s * w, s * h), 0, 0, cv::INTER_LINEAR);
+    cv::convertMaps(fx, fy, pipe.map_linear_xy, pipe.map_linear_frac, CV_16SC2, false);
+  } else {
+    cv::convertMaps(map_x, map_y, pipe.map_linear_xy, pipe.map_linear_frac, CV_16SC2, false);
+  }
   pipe.distorted = true;
 }
 
@@ -265,8 +290,9 @@ SimStereoCamera::SimStereoCamera(World& world, Renderer& renderer, SimStereoCame
   const char* names[] = {"left", "right"};
   for (int i = 0; i < 2; ++i) {
     CameraPipeline& pipe = impl_->pipes[i];
-    if (!pipe.true_camera.distortion().isZero()) {
-      buildDistortionMap(pipe, renderer.maxWidth(), renderer.maxHeight(), names[i]);
+    if (!pipe.true_camera.distortion().isZero() || options.supersampling > 1) {
+      buildDistortionMap(pipe, renderer.maxWidth(), renderer.maxHeight(), names[i],
+                         options.supersampling);
     } else {
       pipe.valid =
           cv::Mat(pipe.true_camera.height(), pipe.true_camera.width(), CV_8UC1, cv::Scalar(255));
@@ -324,8 +350,17 @@ void SimStereoCamera::Impl::postProcess(int index, models::Image& out, models::D
     out.data.resize(static_cast<size_t>(w) * h * 3);
     const cv::Mat ideal(pipe.ideal.height, pipe.ideal.width, CV_8UC3, pipe.ideal.data.data());
     cv::Mat distorted(h, w, CV_8UC3, out.data.data());
-    cv::remap(ideal, distorted, pipe.map_linear_xy, pipe.map_linear_frac, cv::INTER_LINEAR,
-              cv::BORDER_CONSTANT, cv::Scalar::all(0));
+    if (pipe.supersampling > 1) {
+      // s x s samples per output pixel, averaged over the pixel's square (a sensor
+      // integrates over its pixel area); cv::INTER_AREA at an integer factor is that box.
+      cv::remap(ideal, pipe.fine, pipe.map_linear_xy, pipe.map_linear_frac, cv::INTER_LINEAR,
+                cv::BORDER_CONSTANT, cv::Scalar::all(0));
+      cv::resize(pipe.fine, distorted, cv::Size(w, h), 0, 0, cv::INTER_AREA);
+      if (pipe.invalid_count > 0) distorted.setTo(cv::Scalar::all(0), pipe.valid == 0);
+    } else {
+      cv::remap(ideal, distorted, pipe.map_linear_xy, pipe.map_linear_frac, cv::INTER_LINEAR,
+                cv::BORDER_CONSTANT, cv::Scalar::all(0));
+    }
     out.width = w;
     out.height = h;
     out.channels = 3;

@@ -1250,8 +1250,8 @@ void AgentHost::Impl::runAgent(const std::string& name, std::promise<void>& read
       {
         std::lock_guard<std::mutex> lock(be.mutex);
         sim::RendererOptions ro;
-        ro.max_width_px = 1024;
-        ro.max_height_px = 1024;
+        ro.max_width_px = 2048;  // a supersampled (x2) ideal render with the lens's margin
+        ro.max_height_px = 2048;
         renderer = std::make_unique<sim::Renderer>(be.world, ro);
         sim::SimStereoCameraOptions base;
         base.seed = be.perturbation.seed;

@@ -57,8 +57,8 @@ const Eigen::Isometry3d kIdentity = Eigen::Isometry3d::Identity();
 
 RendererOptions testOptions() {
   RendererOptions options;
-  options.max_width_px = 1280;
-  options.max_height_px = 1024;
+  options.max_width_px = 2048;  // a supersampled (x2) distorted camera needs ~1330
+  options.max_height_px = 2048;
   options.znear_m = kNear_m;
   options.zfar_m = kFar_m;
   return options;
@@ -209,6 +209,17 @@ Eigen::Vector2d distortedDiscCentroid(const PinholeCamera& camera,
   return sum / weight;
 }
 
+/// The mild lens of the distorted-camera tests: barrel k1 -0.05, k2 0.01, and a little
+/// decentring (p1 0.0008, p2 -0.0005).
+lw::models::Distortion mildLens() {
+  lw::models::Distortion lens;
+  lens.k1 = -0.05;
+  lens.k2 = 0.01;
+  lens.p1 = 0.0008;
+  lens.p2 = -0.0005;
+  return lens;
+}
+
 Eigen::Vector2d projectOrDie(const PinholeCamera& camera, const Eigen::Vector3d& p_cam) {
   const auto pixel = camera.project(p_cam);
   EXPECT_TRUE(pixel.has_value());
@@ -265,11 +276,7 @@ TEST(SimStereoCamera, DistortedCentroidsMatchTheTrueLensInBothCameras) {
   World world = World::fromMjcf(discScene(T_world_left, discs));
   Renderer renderer(world, testOptions());
 
-  lw::models::Distortion lens;
-  lens.k1 = -0.05;
-  lens.k2 = 0.01;
-  lens.p1 = 0.0008;
-  lens.p2 = -0.0005;
+  const lw::models::Distortion lens = mildLens();
   const PinholeCamera true_left(640, 480, 610.0, 590.0, 322.4, 236.9, lens);
   const PinholeCamera true_right(640, 480, 596.0, 603.0, 315.2, 243.3, lens);
   Eigen::Isometry3d T_left_right = Eigen::Isometry3d::Identity();
@@ -305,6 +312,56 @@ TEST(SimStereoCamera, DistortedCentroidsMatchTheTrueLensInBothCameras) {
   // The centroid offset of a 2 cm disc under this mild lens is small: project() of the
   // centre itself is within the same tolerance.
   EXPECT_LT(max_bias_px, 0.05);
+}
+
+TEST(SimStereoCamera, SupersamplingAveragesEachPixelOverItsArea) {
+  // The distorted left camera of the test above at supersampling 1 (the renderer's 4 MSAA
+  // samples per pixel) and 2 (16): the disc centroids against the exact lens
+  // (distortedDiscCentroid). A pixel's value is then the mean of 16 coverage samples, not
+  // 4, so the edge quantisation that moves a centroid should drop at least 2x (1/sqrt(4) for
+  // independent rounding errors; measured 0.022 -> 0.007 px RMS): asserted, the RMS error at
+  // 2 is at most 0.6 of that at 1 and below 0.02 px, and the image is the same scene (the
+  // mean grey level within 1%).
+  const Eigen::Isometry3d T_world_left = testCameraPose();
+  std::vector<Disc> discs = discGrid();
+  World world = World::fromMjcf(discScene(T_world_left, discs));
+  Renderer renderer(world, testOptions());
+  const PinholeCamera cam(640, 480, 610.0, 590.0, 322.4, 236.9, mildLens());
+  Eigen::Isometry3d T_left_right = Eigen::Isometry3d::Identity();
+  T_left_right.translation() = Eigen::Vector3d(0.06, 0.0, 0.0);
+  const lw::models::StereoRig rig{cam, cam, T_left_right};
+  double rms[2] = {0, 0}, mean_grey[2] = {0, 0};
+  for (const int ss : {1, 2}) {
+    lw::sim::SimStereoCameraOptions options;
+    options.supersampling = ss;
+    lw::sim::SimStereoCamera camera(world, renderer, {rig, rig, "cam", kIdentity}, options);
+    lw::models::StereoFrame frame;
+    ASSERT_EQ(camera.grab(frame), lw::models::DeviceStatus::kOk) << camera.lastError();
+    char what[64];
+    std::snprintf(what, sizeof what, "supersampling %d", ss);
+    rms[ss - 1] =
+        checkDiscs(
+            frame.left, discs, 610.0,
+            [&](const Disc& d) { return distortedDiscCentroid(cam, d.centre_cam, d.radius_m); },
+            0.1, what)
+            .rms();
+    double sum = 0;
+    for (const std::uint8_t v : frame.left.data) sum += v;
+    mean_grey[ss - 1] = sum / frame.left.data.size();
+  }
+  EXPECT_LE(rms[1], 0.6 * rms[0]);
+  EXPECT_LT(rms[1], 0.02);
+  EXPECT_NEAR(mean_grey[1], mean_grey[0], 0.01 * mean_grey[0]);
+}
+
+TEST(SimStereoCamera, BadSupersamplingIsRefusedWithTheRange) {
+  for (const int ss : {0, 5}) {
+    lw::sim::SimStereoCameraOptions options;
+    options.supersampling = ss;
+    EXPECT_EQ(
+        options.validate(),
+        "SimStereoCameraOptions: supersampling must be 1, 2, 3 or 4, got " + std::to_string(ss));
+  }
 }
 
 TEST(SimStereoCamera, UndistortionFailuresAreMarkedAndBlack) {
@@ -545,11 +602,11 @@ TEST(Renderer, BufferGrowsWithoutChangingTheImage) {
   ASSERT_EQ(big.width, 1200);
   ASSERT_EQ(renderer.renderPinhole(world, small, T_world_cam, after), RenderStatus::kOk);
   EXPECT_EQ(before.data, after.data);
-  // Beyond the options' maximum (1280 x 1024): refused, not drawn.
-  EXPECT_EQ(renderer.renderPinhole(world, PinholeCamera(1400, 900, 1100, 1100, 699.5, 449.5),
+  // Beyond the options' maximum (2048 x 2048): refused, not drawn.
+  EXPECT_EQ(renderer.renderPinhole(world, PinholeCamera(2100, 900, 1100, 1100, 1049.5, 449.5),
                                    T_world_cam, big),
             RenderStatus::kInvalidInput);
-  EXPECT_EQ(renderer.maxWidth(), 1280);
+  EXPECT_EQ(renderer.maxWidth(), 2048);
 }
 
 TEST(Renderer, ViewAndInvalidInput) {

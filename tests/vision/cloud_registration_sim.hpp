@@ -48,8 +48,8 @@ struct CloudRegistrationSim {
     truth.setWorldPose(kObject, FindSim::defaultOffset() * truth.worldPose(kObject));
     world = std::make_unique<sim::World>(sim::World::build(robot, truth));
     sim::RendererOptions options;
-    options.max_width_px = 2 * rig.left.width();
-    options.max_height_px = 2 * rig.left.height();
+    options.max_width_px = 4 * rig.left.width();
+    options.max_height_px = 4 * rig.left.height();
     renderer = std::make_unique<sim::Renderer>(*world, options);
     cao = vision::assemblyTrackerModel(truth, kObject);
     model_file = (std::filesystem::temp_directory_path() /

@@ -56,8 +56,9 @@ struct FindSim {
     robot.state.positions["joint_1"] = 80.0 * M_PI / 180.0;
     world = std::make_unique<sim::World>(sim::World::build(robot, truth));
     sim::RendererOptions options;
-    options.max_width_px = 2 * rig.left.width();
-    options.max_height_px = 2 * rig.left.height();
+    // The ideal render of a supersampled (x2) camera with the lens's margin: ~2.1 x the image.
+    options.max_width_px = 4 * rig.left.width();
+    options.max_height_px = 4 * rig.left.height();
     renderer = std::make_unique<sim::Renderer>(*world, options);
   }
 
@@ -170,8 +171,8 @@ struct PerturbedFindSim {
     const models::RobotModel true_robot = sim::perturbRobot(robot, d.perturbation);
     sim::World world = sim::World::build(true_robot, d.truth);
     sim::RendererOptions ropt;
-    ropt.max_width_px = 2 * rig.left.width();
-    ropt.max_height_px = 2 * rig.left.height();
+    ropt.max_width_px = 4 * rig.left.width();
+    ropt.max_height_px = 4 * rig.left.height();
     sim::Renderer renderer(world, ropt);
     sim::SimStereoCameraOptions copt = sim::simCameraOptions(d.perturbation);
     copt.seed = seed;

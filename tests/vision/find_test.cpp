@@ -91,16 +91,15 @@ TEST(Find, BlankImagesAreNotFoundWithTheReason) {
 
 TEST(Find, RenderedStereoAtOneMetre) {
   // Rendered pair, image noise 2 grey levels, seeded viewpoints at 0.9-1.1 m. What the
-  // geometry allows with FindOptions' 0.10 px per centre coordinate (plus the fit's ~0.03):
-  // lateral sigma z sigma / f ~ 0.2 mm, depth sigma z^2 sqrt(2) sigma / (f b) ~ 0.9 mm
-  // (find.hpp, "Accuracy"). vision_find_bench 100 view: found 100 of 100, 84 within 1 mm.
+  // geometry allows with FindOptions' 0.04 px per centre coordinate (plus the fit's ~0.02):
+  // lateral sigma z sigma / f ~ 0.08 mm, depth sigma z^2 sqrt(2) sigma / (f b) ~ 0.38 mm
+  // (find.hpp, "Accuracy"). vision_find_bench 100 view: found 100 of 100, 100 within 1 mm.
   // Asserted on this subset: at most max(1, n / 20) views refused (a refusal must be
   // kNotFound, not a wrong answer; with 0 of 100 refused the rate is below 3% at 95%
-  // confidence: P(>= 2 of 6) < 1.5%); at least half within 1 mm (P(<= 2 of 6) = 0.8% at the
-  // measured 84%); every
-  // found centre within 5 sigma of the truth in the metric of its own covariance
-  // (Mahalanobis^2 < 25, a loose bound on a chi-square of 3 dof: P(> 25) ~ 2e-5 if the
-  // covariance is right; measured mean NEES 2.7).
+  // confidence: P(>= 2 of 6) < 1.5%); at most max(1, n / 10) farther than 1 mm (at the
+  // issue's 99% within 1 mm, P(>= 2 of 6) = 0.15%); every found centre within 5 sigma of
+  // the truth in the metric of its own covariance (Mahalanobis^2 < 25, a loose bound on a
+  // chi-square of 3 dof: P(> 25) ~ 2e-5 if the covariance is right).
   auto& s = sim();
   auto rng = lt::rng(7);
   const int n = lt::trials(6);
@@ -125,7 +124,78 @@ TEST(Find, RenderedStereoAtOneMetre) {
                 r.summary.report().c_str());
   }
   EXPECT_GE(found, n - std::max(1, n / 20)) << lt::replay();
-  EXPECT_GE(within_1mm, n / 2) << lt::replay();
+  EXPECT_GE(within_1mm, n - std::max(1, n / 10)) << lt::replay();
+}
+
+TEST(Find, RimFitOffTheStereoSizeIsFittedAgainWithTheSizeHeld) {
+  // max_size_mismatch tiny: every free fit "disagrees" with the rim's size at the pair's
+  // depth, so each image is fitted again with size and shape held at the pair's (find.hpp
+  // step 2), the path a fit locked onto the exit rim takes. The held fit must still find the
+  // hole: centre within 1 mm (the 1 m views' RMS error is 0.34 mm free; holding the size at
+  // a prediction 1-2% larger than the blurred rim costs little, since a symmetric size error
+  // does not move the centre), Mahalanobis^2 < 25 as in RenderedStereoAtOneMetre.
+  auto& s = sim();
+  const Eigen::Isometry3d T_world_left = s.viewpoint(1.0, 20, 15);
+  const auto frame = s.grab(T_world_left, 2.0, 93);
+  lv::FindOptions o;
+  o.max_size_mismatch = 1e-9;
+  const auto r = lv::findHole(s.rig, frame.left, frame.right, s.nominal, lt::FindSim::kFeature,
+                              T_world_left, o);
+  ASSERT_TRUE(r.ok()) << r.summary.message;
+  const Eigen::Vector3d e = r.centre_world.p_m - s.trueHole().translation();
+  std::printf("size held: error %.3f mm; %s\n", 1e3 * e.norm(), r.summary.report().c_str());
+  EXPECT_FALSE(r.summary.left.matched);  // rim fits, not the partly-hidden fallback
+  EXPECT_FALSE(r.summary.right.matched);
+  EXPECT_LT(e.norm(), 1e-3);
+  EXPECT_LT(e.dot(r.centre_world.covariance_m2.inverse() * e), 25.0);
+}
+
+TEST(Find, BadStereoGatesAreRefusedWithTheReason) {
+  lv::FindOptions o;
+  o.max_size_mismatch = 0;
+  std::string why;
+  EXPECT_FALSE(o.isValid(&why));
+  EXPECT_EQ(why, "FindOptions: max_size_mismatch must be finite and > 0");
+  o = lv::FindOptions{};
+  o.max_model_rms_ratio = 0.5;
+  EXPECT_FALSE(o.isValid(&why));
+  EXPECT_EQ(why, "FindOptions: max_model_rms_ratio must be finite and >= 1");
+  EXPECT_TRUE(lv::FindOptions{}.isValid(&why));
+}
+
+TEST(Find, ExitSeenThroughTheBoreIsMeasured) {
+  // Seen 8 deg off the hole's axis the 75 mm bore's exit overlaps the entry (its offset
+  // 75 mm x tan 8 deg x 554 px / 1 m = 5.8 px < a + b_exit), and the background shows
+  // through. Find predicts the exit's offset from the DB pose, which is 1 deg off the true
+  // crossarm (FindSim::defaultOffset): 0.7 px at the exit. Fitted, the entry centre is
+  // within 0.12 px of the true ellipse centre in each image (the 1 m views' error is
+  // 0.04-0.05 px RMS, so ~2.5 sigma); held at the prediction it was 0.2 px off in such
+  // views (vision_find_bench), and this view's error must be at least 1.5x as large.
+  auto& s = sim();
+  const Eigen::Isometry3d T_world_left = s.viewpoint(1.0, 6, 5);
+  const auto frame = s.grab(T_world_left, 2.0, 77);
+  const Eigen::Vector3d h_world = s.trueHole().translation();
+  const Eigen::Vector3d h_left = T_world_left.inverse() * h_world;
+  const Eigen::Vector3d n_left = T_world_left.linear().transpose() * s.trueHole().linear().col(2);
+  const Eigen::Isometry3d T_rl = s.rig.T_right_left();
+  const auto tl = lv::projectCircle(s.rig.left, h_left, n_left, 0.009);
+  const auto tr = lv::projectCircle(s.rig.right, T_rl * h_left, T_rl.linear() * n_left, 0.009);
+  ASSERT_TRUE(tl.ok && tr.ok);
+  double worst[2] = {0, 0};
+  for (const bool fit : {true, false}) {
+    lv::FindOptions o;
+    o.detection.fit_exit_offset = fit;
+    const auto r = lv::findHole(s.rig, frame.left, frame.right, s.nominal, lt::FindSim::kFeature,
+                                T_world_left, o);
+    ASSERT_TRUE(r.ok()) << r.summary.message;
+    const double el = (r.summary.left.measured_px - tl.ellipse.centre_px).norm();
+    const double er = (r.summary.right.measured_px - tr.ellipse.centre_px).norm();
+    worst[fit ? 0 : 1] = std::max(el, er);
+    std::printf("exit offset %s: centre errors L %.3f R %.3f px\n", fit ? "fitted" : "held", el,
+                er);
+  }
+  EXPECT_LT(worst[0], 0.12);
+  EXPECT_GT(worst[1], 1.5 * worst[0]);
 }
 
 TEST(Find, UpdateEnvironmentMovesTheHole) {
@@ -248,17 +318,19 @@ TEST(Find, HoleHiddenInOneImageIsRefusedWithTheReasons) {
 
 class FindBoltInFront : public ::testing::TestWithParam<std::uint64_t> {};
 
-TEST_P(FindBoltInFront, HoleMatchedFromTheOtherImage) {
+TEST_P(FindBoltInFront, HoleBesideTheBoltIsFoundInBothImages) {
   // Draws 42 and 94 of the default perturbations with the arm at the ready pose that
   // robot.yaml shipped before (joint_2 15 deg, joint_5 -75 deg: the bolt's tip level with the
   // hole entry; the main job's seeds 42 and 94 of `linework run` then): the hole lands next
-  // to, or half behind, the held bolt's end in the right image. The right rim fit then fails (its
-  // patch holds the bolt's edge: the fitted ellipse is 22% too large, or collapses to 0.8 px) and
-  // no stereo pair passed; Find step 2b matches the hole accepted in the left image into the right
-  // one (the bolt's pixels get no weight). Asserted as in
-  // AutoAtTheDefaultRobotStateUnderDefaultPerturbations: found, the right centre by matching, both
-  // centres within 1 px of the true ellipse centres (the left rim fit is within ~0.5 px, the match
-  // adds ~0.2 px of bore parallax; a wrong match is at least a hole diameter, ~6 px, away).
+  // to, or half behind, the held bolt's end in the right image. Either the right rim fit is
+  // accepted, and then its patch must not have taken the bolt's edge (centre within 0.25 px
+  // of the true ellipse centre; a fit pulled by the edge was 22% too large, >= 1 px off), or
+  // it is refused and Find step 2b matches the hole accepted in the left image into the right
+  // one (the bolt's pixels get no weight): matched fraction >= min_matched_fraction, centre
+  // within 1 px (the match adds ~0.2 px of bore parallax to the left fit's error; a wrong match
+  // is at least a hole diameter, ~6 px, away). Measured (supersampled renders): draw 42 rim
+  // fit accepted, 0.11 px off; draw 94 matched, 0.98 px off (with 4 MSAA samples per pixel
+  // and no supersampling both were refused and matched).
   lt::PerturbedFindSim sim;
   sim.robot.state.positions["joint_2"] = 15 * std::numbers::pi / 180;
   sim.robot.state.positions["joint_5"] = -75 * std::numbers::pi / 180;
@@ -268,12 +340,20 @@ TEST_P(FindBoltInFront, HoleMatchedFromTheOtherImage) {
   std::printf("draw %llu: %s\n", static_cast<unsigned long long>(GetParam()),
               r.summary.report().c_str());
   ASSERT_TRUE(r.ok()) << r.summary.message;
-  EXPECT_TRUE(r.summary.right.matched);
-  EXPECT_GE(r.summary.right.matched_fraction, lv::FindOptions{}.min_matched_fraction);
   const auto truth = sim.trueCentres(d);
   ASSERT_TRUE(truth.ok);
-  EXPECT_LT((r.summary.left.measured_px - truth.left_px).norm(), 1.0);
-  EXPECT_LT((r.summary.right.measured_px - truth.right_px).norm(), 1.0);
+  const double el = (r.summary.left.measured_px - truth.left_px).norm();
+  const double er = (r.summary.right.measured_px - truth.right_px).norm();
+  std::printf("  right %s; centre errors L %.3f R %.3f px\n",
+              r.summary.right.matched ? "matched" : "rim fit", el, er);
+  EXPECT_FALSE(r.summary.left.matched);
+  EXPECT_LT(el, 1.0);
+  if (r.summary.right.matched) {
+    EXPECT_GE(r.summary.right.matched_fraction, lv::FindOptions{}.min_matched_fraction);
+    EXPECT_LT(er, 1.0);
+  } else {
+    EXPECT_LT(er, 0.25);
+  }
 }
 
 INSTANTIATE_TEST_SUITE_P(Draws, FindBoltInFront, ::testing::Values(42u, 94u));

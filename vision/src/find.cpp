@@ -7,6 +7,7 @@
 #include <cmath>
 #include <cstdint>
 #include <cstdio>
+#include <limits>
 #include <optional>
 #include <sstream>
 #include <stdexcept>
@@ -630,9 +631,36 @@ void pairCandidates(const models::StereoRig& rig, const models::Image& left,
     if (static_cast<int>(tried.size()) >= options.max_pairs_tried) break;
     Tried t;
     t.p = p.p;
-    t.a = refineHole(left, start(s.left.predicted, cl[p.i], p.p, true), s.left.predicted, dl);
-    if (t.a.ok())
-      t.b = refineHole(right, start(s.right.predicted, cr[p.j], p.p, false), s.right.predicted, dr);
+    const Ellipse start_l = start(s.left.predicted, cl[p.i], p.p, true);
+    const Ellipse start_r = start(s.right.predicted, cr[p.j], p.p, false);
+    t.a = refineHole(left, start_l, s.left.predicted, dl);
+    if (t.a.ok()) t.b = refineHole(right, start_r, s.right.predicted, dr);
+    // The rim's size at the pair's depth is known to ~1%: a fit far from it has locked onto
+    // something else (the exit rim seen through the bore); it is fitted again with the size
+    // and shape held at the pair's, and refused if that fails too (find.hpp step 2).
+    for (auto [det, st] : {std::pair{&t.a, &start_l}, std::pair{&t.b, &start_r}}) {
+      if (!det->ok()) continue;
+      const double mismatch = det->ellipse.semi_major_px / st->semi_major_px - 1;
+      if (std::abs(mismatch) <= options.max_size_mismatch) continue;
+      const bool is_left = det == &t.a;
+      HoleDetectionOptions held = is_left ? dl : dr;
+      held.fit_scale_min_px = held.free_shape_min_px = std::numeric_limits<double>::infinity();
+      HoleDetection again = refineHole(is_left ? left : right, *st,
+                                       is_left ? s.left.predicted : s.right.predicted, held);
+      if (again.ok()) {
+        *det = std::move(again);
+        continue;
+      }
+      char buf[200];
+      std::snprintf(buf, sizeof buf,
+                    "rejected the ellipse at (%.1f, %.1f): its semi-major axis %.2f px is %+.0f%% "
+                    "off the %.2f px of the rim at the pair's depth (at most %.0f%%)",
+                    det->ellipse.centre_px.x(), det->ellipse.centre_px.y(),
+                    det->ellipse.semi_major_px, 100 * mismatch, st->semi_major_px,
+                    100 * options.max_size_mismatch);
+      det->status = HoleDetectionStatus::kNotFound;
+      det->reason = buf;
+    }
     // The two images of one hole have the same noise and a similar model mismatch: a fit
     // that leaves much more than the other has something else in its patch (the held
     // bolt's end over the rim), and is refused (find.hpp step 2).
@@ -824,6 +852,8 @@ bool FindOptions::isValid(std::string* why) const {
   if (max_pairs_tried < 1) return fail("max_pairs_tried must be >= 1");
   if (!(max_model_rms_ratio >= 1 && std::isfinite(max_model_rms_ratio)))
     return fail("max_model_rms_ratio must be finite and >= 1");
+  if (!(max_size_mismatch > 0 && std::isfinite(max_size_mismatch)))
+    return fail("max_size_mismatch must be finite and > 0");
   if (!(match_outlier_dn > 0 && std::isfinite(match_outlier_dn)))
     return fail("match_outlier_dn must be finite and > 0");
   if (!(min_matched_fraction > 0 && min_matched_fraction <= 1))

@@ -840,22 +840,37 @@ struct RimFitOutcome {
 };
 
 /// Fine fit: Levenberg-Marquardt on the geometry (centre, scale, rim blur and, when
-/// free_shape, axis ratio and angle) of the variable-projection residual, with Huber
-/// weights (k = 2 robust sigma) refreshed in 3 rounds.
-RimFitOutcome fineFit(const cv::Mat& grey, const Ellipse& start, int np, int terms,
-                      const RimGeometry& interior) {
+/// free_shape, axis ratio and angle; with an exit rim in view also the exit's offset) of
+/// the variable-projection residual, with Huber weights (k = 2 robust sigma) refreshed in 3
+/// rounds. The exit's offset is predicted from the prior pose, whose 1 deg error moves the
+/// far end of a 75 mm bore by ~0.7 px at 1 m: held fixed, that error went into the entry
+/// rim (0.2 px, the worst views of vision_find_bench); the background seen through the
+/// exit has contrast, so the image measures it.
+RimFitOutcome fineFit(const cv::Mat& grey, const Ellipse& start, int np_shape, int terms,
+                      const RimGeometry& interior, bool fit_exit) {
   RimFitOutcome out;
   const double ratio0 = start.semi_minor_px / start.semi_major_px;
-  // p = [cx, cy, sigma, a, ratio, angle]; the first np are fitted.
-  Eigen::Matrix<double, 6, 1> p;
-  p << start.centre_px.x(), start.centre_px.y(), 0.7, start.semi_major_px, ratio0, start.angle_rad;
-  const auto geometry = [&](const Eigen::Matrix<double, 6, 1>& q) {
+  using Params = Eigen::Matrix<double, 8, 1>;
+  // p = [cx, cy, sigma, a, ratio, angle, exit dx, exit dy]; fitted: the first np_shape and,
+  // with the exit term, the last two.
+  Params p;
+  p << start.centre_px.x(), start.centre_px.y(), 0.7, start.semi_major_px, ratio0, start.angle_rad,
+      interior.exit_offset.x(), interior.exit_offset.y();
+  std::vector<int> free;
+  for (int k = 0; k < np_shape; ++k) free.push_back(k);
+  if (terms == kBoreExitTerms && fit_exit) {
+    free.push_back(6);
+    free.push_back(7);
+  }
+  const int np = static_cast<int>(free.size());
+  const auto geometry = [&](const Params& q) {
     RimGeometry g = interior;
     g.c = q.head<2>();
     g.a = q(3);
     g.b = q(3) * q(4);
     g.angle = q(5);
     g.sigma = q(2);
+    g.exit_offset = q.tail<2>();
     return g;
   };
   std::vector<Eigen::Vector2d> xs;
@@ -864,18 +879,21 @@ RimFitOutcome fineFit(const cv::Mat& grey, const Ellipse& start, int np, int ter
   const int n = static_cast<int>(xs.size());
   if (n < 12 + np) return out;
   std::vector<double> weight(n, 1.0);
-  const auto valid = [&](const Eigen::Matrix<double, 6, 1>& q) {
-    return q.allFinite() && q(3) > 0.8 && q(2) >= 0.2 && q(2) <= 2.5 && q(4) > 0.1 && q(4) <= 1.0;
+  const Eigen::Vector2d exit0 = interior.exit_offset;
+  const auto valid = [&](const Params& q) {
+    return q.allFinite() && q(3) > 0.8 && q(2) >= 0.2 && q(2) <= 2.5 && q(4) > 0.1 && q(4) <= 1.0 &&
+           (q.tail<2>() - exit0).norm() <= std::max(2.0, 0.5 * q(3));
   };
   PatchFit f = solveLinear(geometry(p), xs, I, weight, terms);
   if (!f.ok) return out;
   Eigen::MatrixXd J(n, np);
-  const auto jacobian = [&](const Eigen::Matrix<double, 6, 1>& q, const PatchFit& at) {
+  const auto jacobian = [&](const Params& q, const PatchFit& at) {
     for (int k = 0; k < np; ++k) {
-      const double h = k >= 4 ? 1e-4 : 1e-3;
-      Eigen::Matrix<double, 6, 1> qp = q, qm = q;
-      qp(k) += h;
-      qm(k) -= h;
+      const int i = free[k];
+      const double h = i == 4 || i == 5 ? 1e-4 : 1e-3;
+      Params qp = q, qm = q;
+      qp(i) += h;
+      qm(i) -= h;
       const PatchFit fp = solveLinear(geometry(qp), xs, I, weight, terms);
       const PatchFit fm = solveLinear(geometry(qm), xs, I, weight, terms);
       if (!fp.ok || !fm.ok) return false;
@@ -898,8 +916,8 @@ RimFitOutcome fineFit(const cv::Mat& grey, const Ellipse& start, int np, int ter
         Ad.diagonal() += lambda * (A.diagonal().array() + 1e-9).matrix();
         // residual r = y - B c: d r / d p = J, so the step solves (J^T J) dp = -J^T r.
         const Eigen::VectorXd step = Ad.ldlt().solve(-gvec);
-        Eigen::Matrix<double, 6, 1> q = p;
-        q.head(np) += step;
+        Params q = p;
+        for (int k = 0; k < np; ++k) q(free[k]) += step(k);
         if (!valid(q)) {
           lambda *= 10;
           continue;
@@ -1006,7 +1024,7 @@ HoleDetection refineInRegion(const cv::Mat& grey, const Eigen::Vector2d& origin,
     interior.exit_offset = options.exit_offset_px;
     interior.exit_scale = options.exit_scale;
   }
-  const RimFitOutcome o = fineFit(grey, s, np, terms, interior);
+  const RimFitOutcome o = fineFit(grey, s, np, terms, interior, options.fit_exit_offset);
   HoleDetection d;
   if (!o.ok) {
     d.status = HoleDetectionStatus::kNotFound;

@@ -32,6 +32,18 @@
 // interpolated intensity errs by at most max|d2I| / 8 grey levels per pixel. With zero
 // distortion there is no remap at all (step 2 is skipped and the render is the output).
 //
+// Supersampling (options.supersampling = s > 1): a sensor pixel integrates the light over
+// its area; the renderer's MSAA (RendererOptions::multisamples, 4 on Mesa's llvmpipe, which
+// does not go higher) gives each pixel only 4 coverage samples, so an edge's grey level is
+// quantised to fifths and a small contour's sub-pixel position with it. With s > 1 the
+// ideal render has s x s pixels per output pixel (focal s f_r, same field of view), the map
+// samples it at the s x s sub-pixel centres of each output pixel (the 1x map interpolated,
+// see buildDistortionMap), and cv::resize(INTER_AREA) averages each block: 4 s^2 samples
+// per pixel, a box filter over the pixel. Measured on the 10 px rim of an 18 mm hole at
+// 1 m (vision_find_bench, no noise): the rim fit's centre is 0.09-0.11 px RMS off the true
+// ellipse centre with s = 1 (0.2 px without MSAA) and ~0.03 px with s = 2. The render costs
+// s^2 as many pixels. Depth stays one nearest sample per pixel.
+//
 // Noise: independent zero-mean Gaussian per pixel and channel, standard deviation
 // pixel_noise_sigma in grey levels (of 255), added to the 8-bit value before rounding
 // and clamping to [0, 255] (the table holds the rounded samples: for an integer value p,
@@ -71,6 +83,10 @@ struct SimStereoCameraOptions {
   int latency_frames = 0;
   /// Render the depth of the left camera (StereoFrame::depth_left), metres along z.
   bool depth = false;
+  /// Sub-pixel samples per pixel and axis, 1..4 (file comment, "Supersampling"): the ideal
+  /// render is this much finer and each output pixel averages its s x s samples. 2 by
+  /// default: with 1 a small rim's centre errs by ~0.1 px (MSAA quantisation).
+  int supersampling = 2;
   /// Empty when usable, else the reason.
   std::string validate() const;
 };

@@ -22,7 +22,9 @@
 //     up to max_candidates coarse rim candidates, and the left x right pairs are triangulated and
 //     ranked (pairCandidates in find.cpp: epipolar residual, distance from the prior laterally and
 //     along the line of sight, the two coarse scores); the best pair whose fine fits both pass, and
-//     whose residuals are within max_model_rms_ratio of each other, is used. This stereo test is
+//     whose residuals are within max_model_rms_ratio of each other and whose semi-major axes
+//     are within max_size_mismatch of the circle's at the pair's triangulated depth, is used.
+//     This stereo test is
 //     what rejects the look-alikes near the hole (the crossarm's end, the held bolt's tip, the pin
 //     insulator).
 //  2b. Partly hidden hole (options.match_partly_hidden). At the robot's default state the
@@ -91,17 +93,20 @@
 //   1 mm: sigma_z <= 0.39 mm, a disparity sigma of 0.065 px, 0.046 px per centre
 //   coordinate) is WITHIN the noise bound by ~3.5x.
 //   Measured (vision_find_bench 100 view, 1 m views, 2 DN; rim model with the bore
-//   interior): found 100 of 100, 84 within 1 mm; error 0.78 mm RMS (along the line of sight
-//   0.75 mm, across 0.21 mm), 95% 1.8 mm, max 2.4 mm. Per image the ellipse centre is
-//   0.09-0.11 px RMS per coordinate off the true one, nearly independently in the two
-//   images (correlation 0.1 in u, 0.2 in v), so the disparity error is 0.13 px RMS: ~7x
-//   the noise bound. The excess is modelling error of the rim that the bore model does not
-//   remove (MSAA edge quantisation, the 32-sided bore's facets, perspective across the
-//   hole), not noise: reaching 1 mm in 99% needs the per-centre error to drop from ~0.09 px
-//   to ~0.046 px, or the crossarm face plane as a depth measurement (step 5 with a tracked
-//   pose: its sigma must be below ~0.4 mm to help). With the former quadratic interior it
-//   was 0.10-0.22 px (58 of 100 within 1 mm, 15 not found: the crossarm's edges filled the
-//   coarse candidates, see hole_detection.hpp step a).
+//   interior, the exit offset fitted; images rendered with the simulated camera's default
+//   2 x 2 supersampling): found 100 of 100, 100 within 1 mm; error 0.34 mm RMS (along the
+//   line of sight 0.33 mm, across 0.09 mm), 95% 0.64 mm, max 0.99 mm. Per image the
+//   ellipse centre is 0.04-0.05 px RMS per coordinate off the true one (correlation of the
+//   two images 0.2), a disparity error of 0.054-0.058 px RMS: ~3x the noise bound; the rest
+//   is the bore model's mismatch (32 facets, perspective across the hole, the renderer's
+//   per-vertex lighting). Two causes of the former 0.09-0.11 px were found and removed:
+//   the renderer's 4 MSAA samples per pixel (quantised edge coverage; sim_camera.hpp,
+//   "Supersampling": 84 of 100 within 1 mm before) and, in views within ~13 deg of the
+//   axis, where the exit shows through the bore, the exit's offset taken from the prior
+//   (1 deg off moves it ~0.7 px; the fit now measures it: 95 -> 100 of 100).
+//   With the former quadratic interior and no supersampling it was 0.10-0.22 px (58 of
+//   100 within 1 mm, 15 not found: the crossarm's edges filled the coarse candidates, see
+//   hole_detection.hpp step a).
 //   At the robot's default state (1.55 m) the noise bound is ~0.03 px, the measured
 //   detection error 0.05-0.6 px, and the believed-versus-true calibration of the default
 //   perturbations (cx, cy 1.5 px, fx 2 px) dominates: exact pixels triangulate 5-90 mm
@@ -136,15 +141,14 @@ namespace linework::vision {
 struct FindOptions {
   HoleDetectionOptions detection;
   /// Added in quadrature to each detected centre's covariance, px: measurement error that
-  /// the fit does not see. Default 0.10 px: with the rim model and the bore interior
+  /// the fit does not see. Default 0.04 px: with the rim model and the bore interior
   /// (hole_detection.hpp) the rendered default scene at 0.9-1.1 m gives per-image centre
-  /// errors of 0.09-0.11 px RMS per coordinate (vision_find_bench 100 view), nearly
-  /// independent between the images and of mean below 0.03 px; the fit itself says
-  /// 0.02-0.04 px (noise only), so sqrt(0.10^2 - 0.03^2) ~ 0.1 px is the model's share.
-  /// Measured with it: mean NEES 2.7 for 3 expected, 95% inside the chi-square(3) 95%
-  /// bound. At the default robot state the calibration's error, which no covariance here
+  /// errors of 0.04-0.05 px RMS per coordinate (vision_find_bench 100 view), nearly
+  /// independent between the images and of mean below 0.02 px; the fit itself says
+  /// 0.01-0.02 px (noise only), so sqrt(0.044^2 - 0.017^2) ~ 0.04 px is the model's share.
+  /// At the default robot state the calibration's error, which no covariance here
   /// includes, dominates (see "Accuracy"). 0 = fit only.
-  double extra_sigma_px = 0.10;
+  double extra_sigma_px = 0.04;
   /// Manual mode: 1-sigma error of a clicked pixel, px.
   double manual_sigma_px = 1.0;
   /// Step 3 of the file comment.
@@ -176,6 +180,12 @@ struct FindOptions {
   /// 1.5 at the default robot state (vision_find_bench); the held bolt's end over the rim in
   /// one image (InsertBolt draw 42 of the former ready pose) gives 4.
   double max_model_rms_ratio = 2.5;
+  /// Step 2: a fine fit whose semi-major axis differs from that of the rim's image at the
+  /// pair's triangulated depth (the prior's normal) by more than this fraction is rejected.
+  /// Fits of the hole are within 3% (vision_find_bench 100 view: 1-2% small, the blur's
+  /// shrinking of a curved contour); one that locked onto the exit rim seen through a
+  /// near-axis bore was 17% small and put the centre 0.5 px (2.7 mm at 1 m) off.
+  double max_size_mismatch = 0.08;
   /// Candidate pairs refined at most before giving up.
   int max_pairs_tried = 6;
   /// Step 2b: when no pair passes, a hole accepted in one image is matched into the other.

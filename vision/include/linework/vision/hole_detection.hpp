@@ -52,7 +52,10 @@
 //     them across the two images.
 //  b. Fine fit (refineHole): Levenberg-Marquardt on the geometry (centre, sigma_e, and the
 //     semi-major axis when a >= fit_scale_min_px, the axis ratio and angle when b >=
-//     free_shape_min_px, else those stay the start's) with F and P eliminated by variable
+//     free_shape_min_px, else those stay the start's; with the exit in view also its
+//     offset, started at exit_offset_px and kept within max(2 px, a / 2) of it: a prior
+//     1 deg off moves a 75 mm bore's exit by ~0.7 px at 1 m, and held fixed that error
+//     went into the entry's centre) with F and P eliminated by variable
 //     projection (solved by weighted least squares at every evaluation); Huber weights
 //     (k = 2 robust sigmas) in 3 rounds keep other structures in the patch from pulling.
 //  c. Covariance of the centre: s^2 (J^T W J)^-1 (centre block), J the numeric Jacobian of
@@ -63,9 +66,10 @@
 //     shape as in step 6 below; RMS residual <= max_model_rms_dn; centre inside the search
 //     region. A blank region: kNotFound "no rim contrast near the predicted hole ...".
 // Known limit: the bore model is exact for an affine camera and directional lights without
-// shadows; the rendered scene adds MSAA edge quantisation, the 32-sided bore's facets and
-// perspective. Measured (vision_find_bench, 1 m views): 0.08-0.12 px RMS per centre
-// coordinate, nearly independent between the two images (find.hpp, "Accuracy").
+// shadows; the rendered scene adds the 32-sided bore's facets, per-vertex lighting and
+// perspective. Measured (vision_find_bench, 1 m views, supersampled renders): 0.04-0.05 px
+// RMS per centre coordinate, nearly independent between the two images (find.hpp,
+// "Accuracy"); 0.08-0.12 px on renders with 4 MSAA samples per pixel and no supersampling.
 //
 // Edge method (HoleDetectionMethod::kEdges, steps 1-6):
 //  1. Grey image (mean of the channels), Gaussian blur sigma = options.blur_sigma_px
@@ -197,6 +201,8 @@ struct HoleDetectionOptions {
   Eigen::Vector2d exit_offset_px =
       Eigen::Vector2d::Constant(std::numeric_limits<double>::quiet_NaN());
   double exit_scale = 1.0;
+  /// kBore with the exit in view: fit the exit's offset (true) or hold exit_offset_px.
+  bool fit_exit_offset = true;
 
   /// True when usable; on false `why` says which field is wrong.
   bool isValid(std::string* why = nullptr) const;
