@@ -640,7 +640,7 @@ struct ModelTracker::Impl {
     } else if (!(options.features & kEdgeFeature) && diag.klt_features < loss.min_klt_features) {
       why = "too few KLT points (" + std::to_string(diag.klt_features) + " < " +
             std::to_string(loss.min_klt_features) + ")";
-    } else if ((options.features & kEdgeFeature) &&
+    } else if ((options.features & kEdgeFeature) && !std::isnan(diag.projection_error_deg) &&
                !(diag.projection_error_deg <= loss.max_projection_error_deg)) {
       why = "projection error " + std::to_string(diag.projection_error_deg) + " deg > " +
             std::to_string(loss.max_projection_error_deg);
@@ -657,7 +657,10 @@ struct ModelTracker::Impl {
       }
     }
     pose.status = why.empty() ? TrackStatus::kOk : TrackStatus::kLost;
-    diag.message = why.empty() ? "ok" : why;
+    diag.message = !why.empty() ? why
+                   : (options.features & kEdgeFeature) && std::isnan(diag.projection_error_deg)
+                       ? "ok (ViSP's projection error is NaN: not checked on this frame)"
+                       : "ok";
     return pose;
   }
 

@@ -60,7 +60,10 @@
 // min_edge_features moving edges (edge tracking) or fewer than min_klt_features KLT
 // points (KLT only) survived; the projection error (ViSP's mean angle between the
 // image gradient and the projected model edges, in degrees, from
-// computeCurrentProjectionError) is above max_projection_error_deg; residual_px is above
+// computeCurrentProjectionError) is above max_projection_error_deg (NaN is not a loss by
+// itself: ViSP 3.5 returned NaN on a frame of the rendered default sweep, in an ASan build
+// only, whose edges, residual and pose were those of the good frames around it; the other
+// checks still apply, and diagnostics().message says so); residual_px is above
 // max_residual_px; or the pose jumped by more than max_translation_jump_m /
 // max_rotation_jump_deg since the last good frame. On loss the tracker asks its pose
 // prior (setPosePrior: the Environment DB and robot kinematics, AprilTags with known
