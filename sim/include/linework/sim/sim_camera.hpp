@@ -30,7 +30,8 @@
 // 1/32 px (OpenCV's INTER_TAB_SIZE), so a sample is displaced by at most 1/64 px per
 // axis, which bounds the displacement of any edge or centroid to 1/64 = 0.016 px; the
 // interpolated intensity errs by at most max|d2I| / 8 grey levels per pixel. With zero
-// distortion there is no remap at all (step 2 is skipped and the render is the output).
+// distortion and supersampling 1 there is no remap at all (step 2 is skipped and the
+// render is the output).
 //
 // Supersampling (options.supersampling = s > 1): a sensor pixel integrates the light over
 // its area; the renderer's MSAA (RendererOptions::multisamples, 4 on Mesa's llvmpipe, which
@@ -39,7 +40,9 @@
 // ideal render has s x s pixels per output pixel (focal s f_r, same field of view), the map
 // samples it at the s x s sub-pixel centres of each output pixel (the 1x map interpolated,
 // see buildDistortionMap), and cv::resize(INTER_AREA) averages each block: 4 s^2 samples
-// per pixel, a box filter over the pixel. Measured on the 10 px rim of an 18 mm hole at
+// per pixel, a box filter over the pixel (in the outermost half pixel of the image the
+// interpolated map holds the border pixel's value, so the first and last rows and columns
+// put their outer sub-samples at the pixel centre). Measured on the 10 px rim of an 18 mm hole at
 // 1 m (vision_find_bench, no noise): the rim fit's centre is 0.09-0.11 px RMS off the true
 // ellipse centre with s = 1 (0.2 px without MSAA) and ~0.03 px with s = 2. The render costs
 // s^2 as many pixels. Depth stays one nearest sample per pixel.
