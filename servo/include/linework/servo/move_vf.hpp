@@ -109,7 +109,9 @@
 // 51 s, two). With noise-free bolt points (settle_error_px = 0, tolerance 0.002 px) 98 of
 // 100 (axis p99 0.316 mm, angle p99 0.364 deg): the ceiling that the hole measurement sets
 // (0.01 px on the entry centre, i.e. ~0.2 mm of depth 40 deg off the axis, and the
-// tracker-like 0.119 deg per axis, sim/servo_features.hpp), measured once. Re-measuring the
+// tracker-like 0.119 deg per axis, sim/servo_features.hpp), measured once. With the hole
+// exact (0 px, 0 deg) and the bolt at 0.1 px, 100 of 100 (axis max 0.239 mm, angle max
+// 0.324 deg): MoveVF's own share; at 0.005 px 98, at 0.005 px and 0.06 deg 99. Re-measuring the
 // hole every frame would not raise it: what a detector or tracker gets wrong on a static
 // scene is a bias of the trial, which averaging keeps. With settle_error_px = 0 the loop
 // stops at the servo stop test (83 of 100 within 0.3 mm and 0.5 deg at 0.015 px, measured
