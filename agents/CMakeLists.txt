@@ -6,5 +6,6 @@ linework_add_module(agents
     src/bus.cpp
     src/agent.cpp
     src/bus_dispatcher.cpp
+    src/relay.cpp
   PUBLIC_DEPS linework::models linework::tasks
   PRIVATE_DEPS cppzmq)

@@ -22,7 +22,7 @@ add_executable(linework
 # opencv_imgcodecs: `linework render` writes its PNG with cv::imwrite.
 target_link_libraries(linework PRIVATE linework::models linework::calibration linework::sim
                       linework::datasets linework::vision linework::servo linework::tasks
-                      linework::agents linework::system
+                      linework::agents linework::system linework::sim_system
                       CLI11::CLI11 opencv_core opencv_imgcodecs)
 target_compile_definitions(linework PRIVATE LINEWORK_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 target_compile_options(linework PRIVATE -Wall -Wextra)

@@ -61,6 +61,7 @@ class FixedFrame final : public vision::ServoFeatureSource {
     p = p_;
     return models::DeviceStatus::kOk;
   }
+  std::string sourceName() const override { return "fixed"; }
   std::string lastError() const override { return ""; }
 
  private:

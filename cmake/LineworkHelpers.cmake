@@ -24,12 +24,18 @@ function(linework_add_module name)
 endfunction()
 
 # linework_add_test(<name> SOURCES ... [DEPS ...] [LABELS ...] [RUNS_CLI])
+# (Not declared without the simulation when it runs the CLI or links sim/sim_system.)
 # One GoogleTest executable; its tests are discovered when ctest runs (so the build
 # does not execute them) and run with the source tree as working directory, so
 # tests can open bundled data as models/robots/... . RUNS_CLI: the test runs the
 # `linework` executable (path in LINEWORK_EXE; see tests/support/cli.hpp).
 function(linework_add_test name)
   cmake_parse_arguments(ARG "RUNS_CLI" "" "SOURCES;DEPS;LABELS" ${ARGN})
+  # Without the simulation (LINEWORK_WITH_SIM=OFF) only the controller's unit tests exist.
+  if(NOT LINEWORK_WITH_SIM AND (ARG_RUNS_CLI OR "linework::sim" IN_LIST ARG_DEPS OR
+                                "linework::sim_system" IN_LIST ARG_DEPS))
+    return()
+  endif()
   add_executable(${name} ${ARG_SOURCES})
   target_link_libraries(${name} PRIVATE ${ARG_DEPS} GTest::gtest GTest::gtest_main)
   target_include_directories(${name} PRIVATE ${PROJECT_SOURCE_DIR}/tests)

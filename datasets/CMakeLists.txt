@@ -8,6 +8,7 @@ linework_add_module(datasets
     src/recorder.cpp
     src/evaluation.cpp
     src/import.cpp
+    src/replay_hardware.cpp
   PUBLIC_DEPS linework::models
   PRIVATE_DEPS linework::calibration yaml-cpp opencv_core opencv_imgcodecs opencv_imgproc)
 target_include_directories(linework_datasets PRIVATE ${PROJECT_SOURCE_DIR}/models/src)

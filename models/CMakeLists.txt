@@ -12,6 +12,7 @@ linework_add_module(models
     src/mesh_io.cpp
     src/db.cpp
     src/hardware.cpp
+    src/number_text.cpp
     src/log.cpp
   PUBLIC_DEPS Eigen3::Eigen
   PRIVATE_DEPS yaml-cpp orocos-kdl assimp::assimp spdlog::spdlog)

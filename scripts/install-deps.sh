@@ -23,6 +23,7 @@ packages=(
   cppzmq-dev
   # apps/, logging, report plots
   libcli11-dev libspdlog-dev libfmt-dev nlohmann-json3-dev gnuplot-nox
+  graphviz  # docs/: scripts/make-architecture.sh renders docs/architecture.dot
 )
 
 if [ "$(id -u)" -eq 0 ]; then

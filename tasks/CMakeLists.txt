@@ -4,5 +4,6 @@ linework_add_module(tasks
     src/sheet.cpp
     src/registry.cpp
     src/planner.cpp
+    src/key_values.cpp
   PUBLIC_DEPS linework::models
   PRIVATE_DEPS linework::servo ${CMAKE_DL_LIBS})

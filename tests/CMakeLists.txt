@@ -67,10 +67,14 @@ target_compile_definitions(tasks_registry_test PRIVATE
                            LINEWORK_TEST_PLUGIN="$<TARGET_FILE:linework_test_plugin>")
 linework_add_test(tasks_planner_test SOURCES tasks/planner_test.cpp
                   DEPS linework::tasks LABELS tasks)
+linework_add_test(tasks_key_values_test SOURCES tasks/key_values_test.cpp
+                  DEPS linework::tasks LABELS tasks)
 linework_add_test(apps_tasks_cli_test SOURCES apps/tasks_cli_test.cpp LABELS apps RUNS_CLI)
-target_compile_definitions(apps_tasks_cli_test PRIVATE
-                           LINEWORK_TEST_PLUGIN="$<TARGET_FILE:linework_test_plugin>")
-add_dependencies(apps_tasks_cli_test linework_test_plugin)
+if(TARGET apps_tasks_cli_test)
+  target_compile_definitions(apps_tasks_cli_test PRIVATE
+                             LINEWORK_TEST_PLUGIN="$<TARGET_FILE:linework_test_plugin>")
+  add_dependencies(apps_tasks_cli_test linework_test_plugin)
+endif()
 linework_add_test(servo_pose_streamer_test SOURCES servo/pose_streamer_test.cpp
                   DEPS linework::servo linework::sim LABELS servo)
 linework_add_test(apps_tasks_teach_cli_test SOURCES apps/tasks_teach_cli_test.cpp LABELS apps RUNS_CLI)
@@ -91,15 +95,21 @@ linework_add_test(datasets_evaluation_test SOURCES datasets/evaluation_test.cpp
 linework_add_test(datasets_import_test SOURCES datasets/import_test.cpp
                   DEPS linework::datasets linework::calibration opencv_core opencv_imgcodecs
                   LABELS datasets)
+linework_add_test(datasets_replay_hardware_test SOURCES datasets/replay_hardware_test.cpp
+                  DEPS linework::datasets LABELS datasets)
 linework_add_test(apps_datasets_cli_test SOURCES apps/datasets_cli_test.cpp
                   DEPS linework::datasets nlohmann_json::nlohmann_json LABELS apps datasets RUNS_CLI)
 
 linework_add_test(system_test SOURCES system/system_test.cpp
+                  DEPS linework::system linework::sim_system linework::agents linework::tasks
+                       linework::datasets nlohmann_json::nlohmann_json
+                  LABELS system)
+# The agents on fake hardware (tests/support/fake_hardware.hpp): no simulator.
+linework_add_test(system_agents_test SOURCES system/agents_test.cpp
                   DEPS linework::system linework::agents linework::tasks linework::datasets
-                       nlohmann_json::nlohmann_json
                   LABELS system)
 linework_add_test(apps_run_cli_test SOURCES apps/run_cli_test.cpp
-                  DEPS linework::system linework::agents linework::datasets nlohmann_json::nlohmann_json
+                  DEPS linework::system linework::sim_system linework::agents linework::datasets nlohmann_json::nlohmann_json
                   LABELS system apps RUNS_CLI)
 
 # Vision (pose refinement, helper trk): the crossarm's pose refined on one rendered stereo pair

@@ -36,6 +36,8 @@
 #include <linework/agents/agent.hpp>
 #include <linework/agents/bus_dispatcher.hpp>
 #include <linework/agents/message.hpp>
+#include <linework/sim_system/sim_hardware.hpp>
+#include <linework/system/replay_hardware.hpp>
 #include <linework/system/system.hpp>
 #include <linework/tasks/sheet.hpp>
 
@@ -91,7 +93,8 @@ int runAgents(const std::string& names_text, const BusArgs& bus, const std::stri
   const bool broker = std::find(names.begin(), names.end(), "TaskPlanner") != names.end();
   std::signal(SIGINT, onSignal);
   std::signal(SIGTERM, onSignal);
-  system::AgentHost host(c, names, broker);
+  system::AgentHost host(c, names, broker, nullptr,
+                         system::hardwareFactory(c.hardware, sim_system::simHardwareFactory()));
   std::cout << "agents " << names_text << " running" << (broker ? " (with the broker)" : "")
             << " on " << host.endpoints().commands << "; SIGINT or SIGTERM stops them" << std::endl;
   while (!g_stop) std::this_thread::sleep_for(std::chrono::milliseconds(50));

@@ -1,9 +1,12 @@
-// `linework run`: the main job, a task sheet run in simulation by the eight agents of one
-// process (system/include/linework/system/run.hpp).
+// `linework run`: the main job, a task sheet run by the eight agents of one process
+// (system/include/linework/system/run.hpp), in simulation or on a recording.
 //
 //   linework run tasks/sheets/TaskOrder_InsertBolt.txt [--robot R] [--scene S]
 //                [--trials N] [--seed S] [--perturb FILE] [--plugin LIB...] [--no-pictures]
-//                [--realtime] [--record REC_DIR] --out DIR
+//                [--realtime] [--record REC_DIR] [--hardware sim|replay:REC_DIR] --out DIR
+//
+// --hardware replay:REC_DIR runs the same agents on a recording made with --record: its
+// frames are the stereo camera, its joints a read-only arm (motion commands are refused).
 //
 // --record REC_DIR records the run as a Linework dataset (run.hpp, "Recording"); evaluate
 // Find against the truth with `linework eval REC_DIR --estimates REC_DIR/estimates --out E`.
@@ -14,6 +17,8 @@
 #include <CLI/CLI.hpp>
 #include <iostream>
 
+#include <linework/sim_system/sim_hardware.hpp>
+#include <linework/system/replay_hardware.hpp>
 #include <linework/system/run.hpp>
 
 #include "command_set.hpp"
@@ -31,6 +36,7 @@ struct RunArgs {
   bool no_pictures = false;
   bool realtime = false;
   std::string record_dir;
+  std::string hardware = "sim";
 };
 
 int runRun(const RunArgs& a) {
@@ -46,6 +52,12 @@ int runRun(const RunArgs& a) {
   o.sheet = a.sheet;
   o.trials = a.trials;
   o.record_dir = a.record_dir;
+  o.config.hardware = a.hardware;
+  o.hardware = system::hardwareFactory(a.hardware, sim_system::simHardwareFactory());
+  const bool replay = a.hardware != "sim";
+  if (replay && (a.trials > 0 || !a.record_dir.empty()))
+    throw std::invalid_argument("--hardware " + a.hardware +
+                                ": a replay is one run of its recording (no --trials, no --record)");
   system::checkRecordDir(o.record_dir, o.trials);  // exit 2 before anything runs
   const tasks::CommandTable table = system::checkSheet(o.config, o.sheet);
   if (!table.ok()) {
@@ -54,11 +66,15 @@ int runRun(const RunArgs& a) {
               << (table.errorCount() == 1 ? "" : "s") << "; nothing was run\n";
     return 2;
   }
-  std::cout << "Running " << a.sheet << " (" << table.commands.size()
-            << " commands) in simulation, perturbation "
-            << (o.config.perturbation_file.empty() ? "none" : o.config.perturbation_file)
-            << ", seed " << a.seed << (a.trials ? ", " + std::to_string(a.trials) + " trials" : "")
-            << "\n";
+  std::cout << "Running " << a.sheet << " (" << table.commands.size() << " commands) ";
+  if (replay) {
+    std::cout << "on " << a.hardware << "\n";
+  } else {
+    std::cout << "in simulation, perturbation "
+              << (o.config.perturbation_file.empty() ? "none" : o.config.perturbation_file)
+              << ", seed " << a.seed << (a.trials ? ", " + std::to_string(a.trials) + " trials" : "")
+              << "\n";
+  }
   const system::RunOutcome r = system::runTask(o, &std::cout);
   if (a.trials) {
     std::cout << "success rate " << r.success_rate * 100.0 << "% of " << r.trials.size()
@@ -86,7 +102,8 @@ void addRunCommand(CLI::App& app, CommandSet& commands) {
   auto args = std::make_shared<RunArgs>();
   args->perturb = dataFile("sim/perturbations/default.yaml");
   CLI::App* run = app.add_subcommand(
-      "run", "Run a task sheet in simulation with the eight agents (report, pictures, plots)");
+      "run", "Run a task sheet with the eight agents, in simulation or on a recording (report, "
+             "pictures, plots)");
   run->add_option("sheet", args->sheet, "Task sheet TaskOrder_<Task>.txt")->required();
   addRobotAndScene(run, args->robot_file, args->scene_file);
   run->add_option("--out", args->out_dir, "Output folder (report.json, pictures)")->required();
@@ -101,6 +118,10 @@ void addRunCommand(CLI::App& app, CommandSet& commands) {
   run->add_option("--record", args->record_dir,
                   "Record the run as a dataset (Find's stereo frames, truth, robot state, "
                   "estimates) into this new folder");
+  run->add_option("--hardware", args->hardware,
+                  "What the agents run on: sim (the simulation) or replay:REC_DIR (a recording "
+                  "made with --record; motion commands are refused)")
+      ->capture_default_str();
   commands.add(run, [args]() { return runRun(*args); });
 }
 

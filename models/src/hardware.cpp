@@ -14,6 +14,8 @@ std::string_view toString(DeviceStatus status) {
       return "invalid input";
     case DeviceStatus::kFault:
       return "device fault";
+    case DeviceStatus::kUnsupported:
+      return "not supported by this hardware";
   }
   return "unknown status";
 }

@@ -180,12 +180,26 @@ MovePPlan MoveP::planFixed(const MovePRequest& request, ArmController& controlle
       return refuse(target_text + " is out of reach: outside the arm's workspace");
   }
 
+  return planPath(std::move(plan), frame, request.motion, request.control_period_s, q_start,
+                  controller, target_text);
+}
+
+MovePPlan MoveP::planPath(MovePPlan plan, const std::string& frame,
+                          const PaperMotionParameters& motion, double control_period_s,
+                          const Eigen::VectorXd& q_start, ArmController& controller,
+                          const std::string& target_text) const {
+  auto refuse = [&](const std::string& why) {
+    plan.status = MovePStatus::kRefused;
+    plan.message = "MoveP refused: " + why;
+    return plan;
+  };
+  std::string why;
   // Trajectory at the paper's average speeds, sampled at the control period.
-  if (plan.trajectory.planFromPaper(plan.T_base_start, plan.T_base_goal, request.motion) !=
+  if (plan.trajectory.planFromPaper(plan.T_base_start, plan.T_base_goal, motion) !=
       TrajectoryStatus::kOk)
     return refuse("the trajectory could not be planned: " +
                   std::string(plan.trajectory.lastError()));
-  const double dt = request.control_period_s;
+  const double dt = control_period_s;
   if (plan.trajectory.duration() / dt > 1e6)
     return refuse("the move would take more than 10^6 control periods");
   plan.path = sampleCartesianPath(plan.trajectory, frame, dt);
@@ -220,6 +234,46 @@ MovePPlan MoveP::planFixed(const MovePRequest& request, ArmController& controlle
   }
   plan.status = MovePStatus::kPlanned;
   return plan;
+}
+
+MovePPlan MoveP::planPlanned(const Eigen::Isometry3d& T_base_start_planned,
+                             const Eigen::Isometry3d& T_base_goal, const std::string& robot_frame,
+                             const PaperMotionParameters& motion, double control_period_s,
+                             double start_tolerance_m, ArmController& controller) const {
+  MovePPlan plan;
+  auto refuse = [&](const std::string& why) {
+    plan.status = MovePStatus::kRefused;
+    plan.message = "MoveP refused: " + why;
+    return plan;
+  };
+  const std::string frame = robot_frame.empty() ? robot_.tool.tcp_frame : robot_frame;
+  if (frame.empty() || !kinematics_.hasFrame(frame))
+    return refuse("unknown robot frame '" + frame + "'");
+  std::string why;
+  if (!motion.isValid(&why)) return refuse("motion parameters: " + why);
+  if (!(control_period_s > 0.0) || !std::isfinite(control_period_s))
+    return refuse("the control period must be > 0 s");
+  for (const Eigen::Isometry3d* T : {&T_base_start_planned, &T_base_goal})
+    if (!T->matrix().allFinite() || !models::isRotation(T->rotation(), 1e-6))
+      return refuse("the planned start or goal is not a finite rigid transform");
+  if (!controller.readNow()) return refuse("cannot read the arm: " + controller.lastError());
+  const Eigen::VectorXd q_start = controller.measured().position;
+  plan.T_base_start = kinematics_.fk(q_start, frame);
+  plan.T_base_goal = T_base_goal;
+  const double dp = (plan.T_base_start.translation() - T_base_start_planned.translation()).norm();
+  const double dr = Eigen::AngleAxisd(plan.T_base_start.linear().transpose() *
+                                      T_base_start_planned.linear())
+                        .angle();
+  // The angle tolerance is the position one over a 1 m lever.
+  if (dp > start_tolerance_m || dr > start_tolerance_m) {
+    char b[160];
+    std::snprintf(b, sizeof b, "the move was planned from %.4f mm, %.4f deg away from where the arm is",
+                  dp * 1e3, dr * kRadToDeg);
+    return refuse(std::string(b) + ": the planner's Robot DB is out of step");
+  }
+  return planPath(std::move(plan), frame, motion, control_period_s, q_start, controller,
+                  "planned target of " + frame + " (in the arm base: " +
+                      describePose(plan.T_base_goal) + ")");
 }
 
 MovePSummary MoveP::execute(const MovePPlan& plan, ArmController& controller,

@@ -265,6 +265,11 @@ Renderer::~Renderer() {
   eglDestroyContext(im.display, im.egl_context);
 }
 
+void Renderer::release() {
+  if (eglGetCurrentContext() == impl_->egl_context)
+    eglMakeCurrent(impl_->display, EGL_NO_SURFACE, EGL_NO_SURFACE, EGL_NO_CONTEXT);
+}
+
 int Renderer::maxWidth() const { return impl_->options.max_width_px; }
 int Renderer::maxHeight() const { return impl_->options.max_height_px; }
 std::string Renderer::lastError() const { return impl_->last_error; }

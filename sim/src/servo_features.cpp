@@ -65,6 +65,14 @@ SimBoltFeatures::SimBoltFeatures(const World& world, SimStereoCameraSetup setup,
   }
 }
 
+models::DeviceStatus SimBoltFeatures::start() {
+  rng_.seed(options_.seed);
+  queue_.clear();
+  frame_ = 0;
+  last_error_.clear();
+  return models::DeviceStatus::kOk;
+}
+
 Eigen::Isometry3d SimBoltFeatures::trueWorldPoseLeft() const {
   return world_.trueWorldPose(setup_.left_frame) * setup_.T_frame_left_true;
 }
@@ -108,15 +116,23 @@ models::DeviceStatus SimBoltFeatures::measure(vision::BoltImagePoints& points) {
 HoleMeasurement measureHoleForServo(const World& world, const SimStereoCameraSetup& setup,
                                     const std::string& hole,
                                     const HoleMeasurementOptions& options) {
-  HoleMeasurement m;
   Eigen::Isometry3d T_world_hole, T_world_left;
   try {
     T_world_hole = world.trueWorldPose(hole);
     T_world_left = world.trueWorldPose(setup.left_frame) * setup.T_frame_left_true;
   } catch (const std::out_of_range& e) {
+    HoleMeasurement m;
     m.message = std::string("measureHoleForServo: ") + e.what();
     return m;
   }
+  return measureHoleForServo(setup, hole, T_world_hole, T_world_left, options);
+}
+
+HoleMeasurement measureHoleForServo(const SimStereoCameraSetup& setup, const std::string& hole,
+                                    const Eigen::Isometry3d& T_world_hole,
+                                    const Eigen::Isometry3d& T_world_left,
+                                    const HoleMeasurementOptions& options) {
+  HoleMeasurement m;
   std::mt19937_64 rng(options.seed);
   m.T_left_hole_true = T_world_left.inverse() * T_world_hole;
   // The entry centre and an axis point axis_point_m before the entry, triangulated from

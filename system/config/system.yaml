@@ -7,9 +7,9 @@
 #   linework agent ArmController,VehicleController,VisionSystem,CGDisplay --config system.yaml
 #   linework send 'Man-machineInterface/TaskInstruction/InsertBolt' --config system.yaml
 # - The process that hosts the TaskPlanner binds the broker (the other processes connect).
-# - The simulated hardware (the World, the cameras) lives in the process that hosts the
-#   ArmController; VehicleController, VisionSystem and CGDisplay drive the same hardware and
-#   must be in that process too.
+# - The hardware (in simulation the World and the cameras) lives in the process that hosts
+#   the ArmController; VehicleController, VisionSystem and CGDisplay drive the same hardware
+#   and must be in that process too.
 # - The Man-machine interface is `linework send` / `linework mmi`, not an agent process.
 format: linework-system
 version: 1
@@ -31,6 +31,8 @@ bus:
   #   server_secret_key: ...   # the broker's process
   #   client_public_key: ...   # this process's pair
   #   client_secret_key: ...
+
+hardware: sim                  # sim (the simulation) or replay:DIR (a recording of `run --record`)
 
 simulation:
   perturbation: sim/perturbations/default.yaml   # the truth; "" for the nominal models

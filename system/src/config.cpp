@@ -59,7 +59,7 @@ SystemConfig SystemConfig::load(const std::string& path) {
   SystemConfig c;
   checkKeys(path, root,
             {"format", "version", "description", "robot", "scene", "task_db", "plugins", "bus",
-             "simulation", "out", "pictures", "startup_wait_s"},
+             "hardware", "simulation", "out", "pictures", "startup_wait_s"},
             "the system configuration");
   if (!root["format"] || get<std::string>(path, root["format"], "format") != "linework-system")
     throw models::ParseError(at(path, root), "format: expected 'linework-system'");
@@ -70,6 +70,12 @@ SystemConfig SystemConfig::load(const std::string& path) {
   if (root["task_db"]) c.task_db = get<std::string>(path, root["task_db"], "task_db");
   if (root["plugins"]) {
     for (const auto& p : root["plugins"]) c.plugins.push_back(get<std::string>(path, p, "plugins"));
+  }
+  if (root["hardware"]) {
+    c.hardware = get<std::string>(path, root["hardware"], "hardware");
+    if (c.hardware != "sim" && (c.hardware.rfind("replay:", 0) != 0 || c.hardware.size() == 7))
+      throw models::ParseError(at(path, root["hardware"]),
+                               "hardware: '" + c.hardware + "' is not sim or replay:DIR");
   }
   if (root["out"]) c.out_dir = get<std::string>(path, root["out"], "out");
   if (root["pictures"]) c.pictures = get<bool>(path, root["pictures"], "pictures");

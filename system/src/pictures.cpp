@@ -11,6 +11,8 @@
 
 #include <linework/vision/overlay.hpp>
 
+#include "util.hpp"
+
 namespace linework::system {
 
 namespace {
@@ -153,6 +155,16 @@ std::vector<std::string> writeServoPlots(const std::string& dir) {
            "1:4 with lines lw 1 title 'lateral force', '' using 1:2 axes x1y2 with lines lw 2 "
            "title 'depth'\n");
   return written;
+}
+
+void writeServoData(const std::string& path, const std::string& header,
+                    const std::vector<std::vector<double>>& rows) {
+  std::ofstream out(path);
+  out << "# " << header << "\n";
+  for (const auto& r : rows) {
+    for (std::size_t i = 0; i < r.size(); ++i) out << (i ? " " : "") << detail::exact(r[i]);
+    out << "\n";
+  }
 }
 
 }  // namespace linework::system

@@ -21,6 +21,11 @@ void writeFindPictures(const std::string& dir, const models::Image& left,
 bool writeStrip(const std::string& path, const std::vector<std::string>& panels,
                 const std::vector<std::string>& captions, int panel_height_px = 360);
 
+/// A servo history for the plots: "# header", then one row of numbers per line
+/// (17 significant digits, space separated).
+void writeServoData(const std::string& path, const std::string& header,
+                    const std::vector<std::vector<double>>& rows);
+
 /// gnuplot (pngcairo or png) of DIR/movevf.dat and DIR/movefc.dat into
 /// DIR/plot_movevf.png and DIR/plot_movefc.png, when the data exist. Returns the files
 /// written.

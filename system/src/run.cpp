@@ -9,7 +9,6 @@
 
 #include <linework/agents/agent.hpp>
 #include <linework/models/log.hpp>
-#include <linework/sim/perturbation.hpp>
 #include <linework/system/run.hpp>
 
 #include "pictures.hpp"
@@ -108,28 +107,8 @@ std::map<std::string, double> figures(const tasks::TaskReport& r) {
   return f;
 }
 
-double resultValue(const tasks::CommandRecord& c, const std::string& key) {
-  for (const auto& [k, v] : c.values)
-    if (k == key) return asNumber(v);
-  return std::numeric_limits<double>::quiet_NaN();
-}
 
 }  // namespace
-
-std::string truthCheck(const tasks::TaskReport& report) {
-  if (report.status != tasks::TaskStatus::Succeeded) return "";
-  for (const auto& c : report.records) {
-    if (c.command != "MoveFC" || c.status != tasks::CommandStatus::Succeeded) continue;
-    const double true_mm = resultValue(c, "true_depth_mm");
-    const double model_mm = resultValue(c, "model_depth_mm");
-    if (!std::isfinite(true_mm) || !std::isfinite(model_mm)) continue;
-    if (true_mm < 0.5 * model_mm)
-      return c.where.str() + ": MoveFC reported " + detail::fixed(model_mm, 2) +
-             " mm in, but the bolt's tip is truly " + detail::fixed(true_mm, 2) +
-             " mm past the true entry (less than half): not inserted";
-  }
-  return "";
-}
 
 void checkRecordDir(const std::string& dir, int trials) {
   if (dir.empty()) return;
@@ -186,8 +165,7 @@ RunOutcome runTask(const RunOptions& options, std::ostream* progress) {
     for (const auto& d : table.diagnostics)
       if (d.severity == tasks::Severity::Error) throw models::ParseError(d.where, d.message);
   }
-  if (!options.config.perturbation_file.empty())
-    (void)sim::PerturbationSpec::load(options.config.perturbation_file);
+  if (!options.hardware) throw std::invalid_argument("no hardware to run on");
   checkRecordDir(options.record_dir, options.trials);
   const std::string task = taskName(options.sheet);
   std::string first_find;
@@ -220,7 +198,7 @@ RunOutcome runTask(const RunOptions& options, std::ostream* progress) {
     TrialOutcome t;
     t.seed = cfg.seed;
     {
-      AgentHost host(cfg, hostedAgents(), true);
+      AgentHost host(cfg, hostedAgents(), true, nullptr, options.hardware);
       agents::AgentLink::Options lo;
       lo.heartbeat_period_s = cfg.heartbeat_period_s;
       agents::Agent mmi(host.context(), "Man-machineInterface", host.endpoints(), lo);
@@ -228,16 +206,21 @@ RunOutcome runTask(const RunOptions& options, std::ostream* progress) {
                                        cfg.heartbeat_misses);
       t.report = sendTaskInstruction(
           mmi.link(), task, std::chrono::duration<double>(options.task_timeout_s), &monitor);
+      // The hardware's own observer (the simulation's truth), outside the controller.
+      t.truth_failure = host.hardware()->observe(table, t.report);
       const RunTruth truth = host.truth();
       t.perturbation_file = options.trials == 0
                                 ? dir + "/perturbation.yaml"
                                 : dir + "/perturbations/trial_" + std::to_string(i) + ".yaml";
-      fs::create_directories(fs::path(t.perturbation_file).parent_path());
-      std::ofstream(t.perturbation_file) << truth.perturbation_yaml;
+      if (!truth.perturbation_yaml.empty()) {
+        fs::create_directories(fs::path(t.perturbation_file).parent_path());
+        std::ofstream(t.perturbation_file) << truth.perturbation_yaml;
+      } else {
+        t.perturbation_file.clear();
+      }
       host.stop();
       if (i == 0) outcome.recording = host.recording();
     }
-    t.truth_failure = truthCheck(t.report);
     const bool ok = t.succeeded();
     successes += ok;
     if (progress) {

@@ -8,24 +8,15 @@
 #include <string>
 #include <vector>
 
+#include <linework/models/number_text.hpp>
+
 namespace linework::system::detail {
 
 /// Full precision (round-trips a double).
-inline std::string exact(double v) {
-  char buf[40];
-  std::snprintf(buf, sizeof buf, "%.17g", v);
-  return buf;
-}
+inline std::string exact(double v) { return models::exactText(v); }
 
 /// For reports: `digits` decimals.
-inline std::string fixed(double v, int digits = 3) {
-  if (!std::isfinite(v)) return "nan";
-  char buf[64];
-  std::snprintf(buf, sizeof buf, "%.*f", digits, v);
-  std::string s = buf;
-  if (s.rfind("-0.", 0) == 0 && s.find_first_not_of("-0.") == std::string::npos) s.erase(0, 1);
-  return s;
-}
+inline std::string fixed(double v, int digits = 3) { return models::fixedText(v, digits); }
 
 /// One line: control characters replaced (a message is one line).
 inline std::string oneLine(std::string text) {

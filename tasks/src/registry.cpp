@@ -13,6 +13,7 @@
 #include <set>
 #include <sstream>
 #include <stdexcept>
+#include <variant>
 
 #include <linework/models/pose.hpp>
 #include <linework/tasks/registry.hpp>
@@ -73,9 +74,70 @@ models::SourceLocation at(const RawLine& raw, const RawField& f) {
   return {raw.where.file, raw.where.line, f.column};
 }
 
-// "MoveP field 4 (velocity)": fields counted from 1 at the command name, as Table II.
-std::string label(const CommandSchema& schema, int field_number, const FieldSpec& spec) {
+// "MoveP field 4 (velocity)": fields counted from 1 at the command name, as Table II;
+// "field 'velocity'" in a key=value message.
+std::string label(const CommandSchema& schema, FieldNaming naming, int field_number,
+                  const FieldSpec& spec) {
+  if (naming == FieldNaming::KeyValue) return "field '" + spec.name + "'";
   return schema.name + " field " + std::to_string(field_number) + " (" + spec.name + ")";
+}
+
+// Number `index` (0-based) of the pose starting at field `field_number`:
+// "MoveP field 15 (target value 8 of 16)", or "field 'target' value 8 of 16".
+std::string poseValueLabel(const CommandSchema& schema, FieldNaming naming, int field_number,
+                           const FieldSpec& spec, int index) {
+  const std::string of = "value " + std::to_string(index + 1) + " of 16";
+  if (naming == FieldNaming::KeyValue) return "field '" + spec.name + "' " + of;
+  return schema.name + " field " + std::to_string(field_number + index) + " (" + spec.name + " " +
+         of + ")";
+}
+
+// The pose as a whole: "MoveP fields 8-23 (target, a 4x4 matrix with the translation in
+// cm)", or "field 'target' (a 4x4 matrix with the translation in cm)".
+std::string poseLabel(const CommandSchema& schema, FieldNaming naming, int field_number,
+                      const FieldSpec& spec) {
+  const std::string matrix = "a 4x4 matrix with the translation in cm";
+  if (naming == FieldNaming::KeyValue) return "field '" + spec.name + "' (" + matrix + ")";
+  return schema.name + " fields " + std::to_string(field_number) + "-" +
+         std::to_string(field_number + 15) + " (" + spec.name + ", " + matrix + ")";
+}
+
+// `text` split at every ',', blanks around each item trimmed: "1, 2," gives "1", "2", "";
+// "" gives one empty item.
+std::vector<std::string_view> splitAtCommas(std::string_view text) {
+  std::vector<std::string_view> items;
+  for (std::size_t start = 0;;) {
+    const std::size_t comma = text.find(',', start);
+    std::string_view item = text.substr(start, comma == text.npos ? text.npos : comma - start);
+    while (!item.empty() && (item.front() == ' ' || item.front() == '\t')) item.remove_prefix(1);
+    while (!item.empty() && (item.back() == ' ' || item.back() == '\t')) item.remove_suffix(1);
+    items.push_back(item);
+    if (comma == text.npos) return items;
+    start = comma + 1;
+  }
+}
+
+// The numbers of a Vector field in sheet units, or what is wrong with them (the text that
+// follows "<field label>: ").
+std::variant<std::vector<double>, std::string> parseVector(std::string_view text,
+                                                           const FieldSpec& spec) {
+  const std::vector<std::string_view> items = splitAtCommas(text);
+  const std::string size = std::to_string(spec.size);
+  if (items.size() != static_cast<std::size_t>(spec.size))
+    return "expected " + size + " comma-separated numbers, found " + std::to_string(items.size());
+  std::vector<double> values;
+  for (std::size_t i = 0; i < items.size(); ++i) {
+    const std::string item(items[i]);
+    const std::string which = "number " + std::to_string(i + 1) + " of " + size;
+    if (item.empty()) return which + " is empty";
+    const auto x = parseReal(item);
+    if (!x) return "'" + item + "' (" + which + ") is not a number";
+    if (spec.range && !spec.range->contains(*x))
+      return withUnit(item, spec.unit) + " (" + which + ") is out of range " +
+             withUnit(spec.range->str(), spec.unit);
+    values.push_back(*x);
+  }
+  return values;
 }
 
 }  // namespace
@@ -136,6 +198,15 @@ FieldSpec FieldSpec::feature(std::string name, std::optional<models::FeatureType
   return f;
 }
 
+FieldSpec FieldSpec::vector(std::string name, int size, std::string unit, double to_si,
+                            std::string description) {
+  FieldSpec f = of(std::move(name), FieldKind::Vector, std::move(description));
+  f.size = size;
+  f.unit = std::move(unit);
+  f.to_si = to_si;
+  return f;
+}
+
 int FieldSpec::width() const { return kind == FieldKind::Pose ? 16 : 1; }
 
 std::string CommandSchema::usage() const {
@@ -148,6 +219,9 @@ std::string CommandSchema::usage() const {
       s += "<joint>/<value>...";
     else if (f.kind == FieldKind::Choice)
       s += join(f.choices, "|");
+    else if (f.kind == FieldKind::Vector)
+      s += f.name + "[" + std::to_string(f.size) + " numbers" +
+           (f.unit.empty() ? "" : ", " + f.unit) + "]";
     else
       s += f.unit.empty() ? f.name : f.name + "[" + f.unit + "]";
   }
@@ -194,7 +268,8 @@ SheetContext SheetContext::load(const std::string& robot_file, const std::string
 // Typing a line
 
 std::optional<CommandLine> typeLine(const RawLine& raw, const CommandSchema& schema,
-                                    const SheetContext& context, Diagnostics& out) {
+                                    const SheetContext& context, Diagnostics& out,
+                                    FieldNaming naming) {
   const std::size_t before = out.errorCount();
   const int found = static_cast<int>(raw.fields.size()) - 1;
   const int expected = schema.rawFieldCount();
@@ -234,7 +309,7 @@ std::optional<CommandLine> typeLine(const RawLine& raw, const CommandSchema& sch
     v.kind = spec.kind;
     v.text = rf.text;
     v.where = at(raw, rf);
-    const std::string what = label(schema, number, spec);
+    const std::string what = label(schema, naming, number, spec);
     switch (spec.kind) {
       case FieldKind::Name:
         if (!isWord(rf.text))
@@ -343,8 +418,7 @@ std::optional<CommandLine> typeLine(const RawLine& raw, const CommandSchema& sch
           text += (i ? "/" : "") + f.text;
           const auto x = parseReal(f.text);
           if (!x) {
-            out.error(at(raw, f), schema.name + " field " + std::to_string(number + i) + " (" +
-                                      spec.name + " value " + std::to_string(i + 1) + " of 16): '" +
+            out.error(at(raw, f), poseValueLabel(schema, naming, number, spec, i) + ": '" +
                                       f.text + "' is not a number");
             good = false;
           } else {
@@ -362,9 +436,7 @@ std::optional<CommandLine> typeLine(const RawLine& raw, const CommandSchema& sch
             int idx = 0;
             if (std::sscanf(msg.c_str(), "4x4 value %d", &idx) == 1 && idx >= 1 && idx <= 16)
               where = at(raw, raw.fields[k + static_cast<std::size_t>(idx) - 1]);
-            out.error(where, schema.name + " fields " + std::to_string(number) + "-" +
-                                 std::to_string(number + 15) + " (" + spec.name +
-                                 ", a 4x4 matrix with the translation in cm): " + msg);
+            out.error(where, poseLabel(schema, naming, number, spec) + ": " + msg);
           }
         }
         break;
@@ -421,6 +493,16 @@ std::optional<CommandLine> typeLine(const RawLine& raw, const CommandSchema& sch
         }
         v.text = text;
         k = raw.fields.size();
+        break;
+      }
+      case FieldKind::Vector: {
+        auto parsed = parseVector(rf.text, spec);
+        if (const auto* why = std::get_if<std::string>(&parsed)) {
+          out.error(v.where, what + ": " + *why);
+          break;
+        }
+        v.numbers = std::get<std::vector<double>>(std::move(parsed));
+        for (double& x : v.numbers) x *= spec.to_si;
         break;
       }
     }
@@ -527,6 +609,9 @@ void CommandRegistry::add(CommandSchema schema, CommandHandler handler, std::str
       throw std::invalid_argument(where + ": joint targets must be the last field");
     if (f.kind == FieldKind::Choice && f.choices.empty())
       throw std::invalid_argument(where + ": a choice needs choices");
+    if (f.kind == FieldKind::Vector && f.size < 1)
+      throw std::invalid_argument(where + ": a vector needs a size of at least 1, not " +
+                                  std::to_string(f.size));
     if (f.range && !(f.range->lo <= f.range->hi))
       throw std::invalid_argument(where + ": range " + f.range->str() + " is empty");
     for (std::size_t j = 0; j < i; ++j)

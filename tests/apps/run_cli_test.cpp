@@ -11,6 +11,7 @@
 #include <thread>
 
 #include <linework/agents/message.hpp>
+#include <linework/sim_system/sim_hardware.hpp>
 #include <linework/system/run.hpp>
 
 #include "support/cli.hpp"
@@ -174,11 +175,14 @@ TEST(AgentProcesses, SameResultAsOneProcess) {
   o.config.out_dir = (dir / "one").string();
   o.config.seed = 1;
   o.config.pictures = false;
+  o.hardware = linework::sim_system::simHardwareFactory();
   const ls::RunOutcome one = ls::runTask(o);
   const auto& rec = one.trials.at(0).report.records;
   ASSERT_EQ(rec.size(), 2u);
   for (const auto& [i, key] : std::vector<std::pair<int, std::string>>{
-           {0, "error_mm"}, {0, "left_px"}, {1, "true_tip_error_mm"}, {1, "true_tip_error_deg"}}) {
+           // What the controller measured (the truth observer's true_* figures are added
+           // by the run harness only, not to a TaskInstruction sent over the bus).
+           {0, "sigma_mm"}, {0, "left_px"}, {1, "path_length_mm"}, {1, "model_final_error_mm"}}) {
     EXPECT_NE(sent.output.find(key + "=" + valueOf(rec[i], key)), std::string::npos)
         << key << "=" << valueOf(rec[i], key) << " not in:\n"
         << sent.output;

@@ -13,6 +13,9 @@
 #include <linework/models/environment.hpp>
 #include <linework/models/kinematics.hpp>
 #include <linework/models/robot.hpp>
+#include <linework/sim_system/sim_hardware.hpp>
+#include <linework/sim_system/truth_observer.hpp>
+#include <linework/system/replay_hardware.hpp>
 #include <linework/system/run.hpp>
 #include <linework/system/system.hpp>
 
@@ -49,6 +52,7 @@ ls::RunOptions options(const std::filesystem::path& dir, const std::string& shee
   o.config.out_dir = (dir / "out").string();
   o.config.perturbation_file = perturbation;
   o.config.seed = 1;
+  o.hardware = linework::sim_system::simHardwareFactory();
   return o;
 }
 
@@ -185,11 +189,12 @@ TEST(SystemBus, MalformedAndOversizedMessagesAreRejectedAndTheAgentsKeepRunning)
   EXPECT_EQ(rejection(id),
             "Bus/Rejected/message from 'Tester' to 'MotionPlanner' is 9000 bytes, more than the "
             "limit of 8192");
-  // Well formed, but wrong for the agent: the agent rejects it and runs on.
+  // Well formed, but wrong for the agent (positional fields where its schema wants
+  // key=value): the agent rejects it with the schema's first error and runs on.
   id = tester.sendRaw("MotionPlanner", "Tester/UpdateEnvironmentDB/Hole_RoadSide_CrossArm/1/2");
   EXPECT_EQ(rejection(id),
-            "MotionPlanner/Rejected/MotionPlanner failed UpdateEnvironmentDB: UpdateEnvironmentDB "
-            "needs <feature>\\/<16 numbers T_world_feature>");
+            "MotionPlanner/Rejected/MotionPlanner failed UpdateEnvironmentDB: <UpdateEnvironmentDB "
+            "from Tester>:1:1: expected name=value, got 'Hole_RoadSide_CrossArm' (and 5 more)");
   const auto info = host.brokerInfo();
   EXPECT_EQ(info.rejected, 2u);
   // Still running: a request is answered.
@@ -205,15 +210,16 @@ TEST(SystemBus, MalformedAndOversizedMessagesAreRejectedAndTheAgentsKeepRunning)
   EXPECT_EQ(u.result.fields, (std::vector<std::string>{"updated", "1"}));
 }
 
-// A hardware agent without the others is refused: the simulated hardware is one process.
+// A hardware agent without the others is refused: the hardware is one process.
 TEST(SystemHost, HardwareAgentsMustShareAProcess) {
   ls::SystemConfig c;
   try {
-    ls::AgentHost host(c, {"ArmController", "VisionSystem"}, true);
+    ls::AgentHost host(c, {"ArmController", "VisionSystem"}, true, nullptr,
+                       linework::sim_system::simHardwareFactory());
     FAIL() << "no error";
   } catch (const std::invalid_argument& e) {
     EXPECT_EQ(std::string(e.what()),
-              "the simulated hardware lives in one process: ArmController, VehicleController, "
+              "the hardware lives in one process: ArmController, VehicleController, "
               "VisionSystem and CGDisplay must be started together");
   }
 }
@@ -351,6 +357,47 @@ TEST(SystemRecord, EvalOfTheRecordingGivesFindsErrorOfTheReport) {
   EXPECT_NEAR(ev.poses.translation_mm.mean, find_mm, 5e-4);
 }
 
+// The same agents on the recording (--hardware replay:REC): Find runs on the recorded
+// frames through the same VisionSystem code, with the recorded joints, and gives the same
+// estimate as the recorded run. The frames are lossless PNG and the computation the same,
+// so the centres agree to the printed 17 digits; 1e-9 m leaves room for the threads of the
+// tracker's OpenMP loops summing in another order. The MoveP is refused: a recording
+// cannot move.
+TEST(SystemReplay, FindOnTheRecordingGivesTheRecordedEstimate) {
+  const auto dir = testTempDir();
+  const ls::RunOutcome recorded = recordedRun(dir, "sim/perturbations/default.yaml");
+  ASSERT_TRUE(recorded.success) << recorded.trials.at(0).report.message;
+  ls::RunOptions o = options(dir / "replay",
+                             "Find/Hole/Hole_RoadSide_CrossArm/Auto\n"
+                             "MoveP/RobotArm/Hole_RoadSide_CrossArm/5/10/100/Position/1/0/0/0/0/1/"
+                             "0/0/0/0/1/-8.5/0/0/0/1/FALSE\n",
+                             "FindMoveP", "");
+  o.config.pictures = false;
+  o.config.hardware = "replay:" + (dir / "rec").string();
+  o.hardware = ls::replayHardwareFactory((dir / "rec").string());
+  const ls::RunOutcome replayed = ls::runTask(o);
+  const auto& find = replayed.trials.at(0).report.records.at(0);
+  ASSERT_EQ(find.status, lt::CommandStatus::Succeeded) << find.message;
+  const auto centre = [](const lt::CommandRecord& r) {
+    Eigen::Vector3d c = Eigen::Vector3d::Constant(NAN);
+    for (const auto& [k, v] : r.values)
+      if (k == "centre_world_m") std::sscanf(v.c_str(), "%lf,%lf,%lf", &c.x(), &c.y(), &c.z());
+    return c;
+  };
+  const Eigen::Vector3d c0 = centre(recorded.trials.at(0).report.records.at(0));
+  const Eigen::Vector3d c1 = centre(find);
+  ASSERT_TRUE(c0.allFinite() && c1.allFinite());
+  EXPECT_LT((c1 - c0).norm(), 1e-9) << c0.transpose() << " vs " << c1.transpose();
+  const auto& movep = replayed.trials.at(0).report.records.at(1);
+  EXPECT_EQ(movep.status, lt::CommandStatus::Failed);
+  EXPECT_NE(movep.message.find("ControlMoveP refused: the hardware is a recording (replay of " +
+                               (dir / "rec").string() + "): its arm and platform cannot move"),
+            std::string::npos)
+      << movep.message;
+  // A replay has no truth observer: no true_* figures, no error_mm.
+  for (const auto& [k, v] : find.values) EXPECT_NE(k.rfind("true_", 0), 0u) << k;
+}
+
 TEST(SystemRecord, RecordWithTrialsOrIntoADatasetIsRefusedBeforeAnythingRuns) {
   const auto dir = testTempDir();
   ls::RunOptions o = options(dir, "Wait/1\n", "W", "");
@@ -478,7 +525,7 @@ TEST(SystemControl, PauseHoldsTheNextCommandStepRunsOneResumeCompletes) {
   std::vector<std::string> names;
   for (const auto& n : ls::agentNames())
     if (n != "Man-machineInterface") names.push_back(n);
-  ls::AgentHost host(c, names, true);
+  ls::AgentHost host(c, names, true, nullptr, linework::sim_system::simHardwareFactory());
   la::AgentLink op(host.context(), "Operator", host.endpoints());
   EXPECT_EQ(control(op, "Status"), (std::vector<std::string>{"status", "Idle"}));
   {
@@ -542,7 +589,7 @@ TEST(SystemControl, PauseWhileIdleStartsTheNextTaskPausedAndAbortEndsIt) {
   EXPECT_EQ(control(op, "Status"), (std::vector<std::string>{"status", "Idle"}));
 }
 
-// The simulation's truth check of a succeeded task (run.hpp, truthCheck): a MoveFC that
+// The simulation's truth check of a succeeded task (sim_system/truth_observer.hpp): a MoveFC that
 // reached its depth by the model but whose tip is truly outside the bore (pushed into the
 // air beside a wrongly found hole) fails the trial; one truly in passes. The bound is half
 // the model depth (the entry-plane error is a few mm).
@@ -557,17 +604,17 @@ TEST(SystemRun, TruthCheckFailsAMoveFCThatIsNotTrulyInTheBore) {
   fc.where.column = 1;
   fc.values = {{"true_depth_mm", "19.950"}, {"model_depth_mm", "20.004"}};
   report.records.push_back(fc);
-  EXPECT_EQ(ls::truthCheck(report), "");
+  EXPECT_EQ(linework::sim_system::truthCheck(report), "");
   report.records[0].values = {{"true_depth_mm", "-7.689"}, {"model_depth_mm", "20.004"}};
-  EXPECT_EQ(ls::truthCheck(report),
+  EXPECT_EQ(linework::sim_system::truthCheck(report),
             "TaskOrder_InsertBolt.txt:42:1: MoveFC reported 20.00 mm in, but the bolt's tip is "
             "truly -7.69 mm past the true entry (less than half): not inserted");
   report.records[0].values = {{"true_depth_mm", "9.99"}, {"model_depth_mm", "20.0"}};
-  EXPECT_NE(ls::truthCheck(report), "");
+  EXPECT_NE(linework::sim_system::truthCheck(report), "");
   report.records[0].values = {{"true_depth_mm", "10.01"}, {"model_depth_mm", "20.0"}};
-  EXPECT_EQ(ls::truthCheck(report), "");
+  EXPECT_EQ(linework::sim_system::truthCheck(report), "");
   // A failed task is judged by its own failure, not by the truth.
   report.status = lt::TaskStatus::Failed;
   report.records[0].values = {{"true_depth_mm", "-7.689"}, {"model_depth_mm", "20.004"}};
-  EXPECT_EQ(ls::truthCheck(report), "");
+  EXPECT_EQ(linework::sim_system::truthCheck(report), "");
 }

@@ -183,6 +183,17 @@ class MoveP {
   /// comment). Never throws for a bad request: status kRefused with the reason.
   MovePPlan plan(const MovePRequest& request, ArmController& controller) const;
 
+  /// The arm controller's side of a move that the motion planner planned with plan(): the
+  /// same trajectory (the planned start and goal of `robot_frame` in the arm base, the
+  /// paper's speeds), sampled at `control_period_s` and solved by IK from the measured
+  /// position, with the path checks of plan(); no target is resolved again, no roll is
+  /// searched. Refused (nothing moves) when the arm is more than start_tolerance_m (and
+  /// as many radians) from the planned start: "... the planner's Robot DB is out of step".
+  MovePPlan planPlanned(const Eigen::Isometry3d& T_base_start_planned,
+                        const Eigen::Isometry3d& T_base_goal, const std::string& robot_frame,
+                        const PaperMotionParameters& motion, double control_period_s,
+                        double start_tolerance_m, ArmController& controller) const;
+
   /// Loads a plan into the controller and runs it (controller.run(wait_next_period)).
   MovePSummary execute(const MovePPlan& plan, ArmController& controller,
                        const std::function<bool()>& wait_next_period) const;
@@ -198,6 +209,11 @@ class MoveP {
   /// refusal comes from the target (reach, path, limits), not from the request or the arm.
   MovePPlan planFixed(const MovePRequest& request, ArmController& controller,
                       bool* target_refused) const;
+  /// The trajectory from plan.T_base_start to plan.T_base_goal, its samples, their IK from
+  /// q_start and the path checks; refusals name `target_text`.
+  MovePPlan planPath(MovePPlan plan, const std::string& frame, const PaperMotionParameters& motion,
+                     double control_period_s, const Eigen::VectorXd& q_start,
+                     ArmController& controller, const std::string& target_text) const;
 
   models::RobotModel robot_;
   models::Environment environment_;

@@ -150,6 +150,11 @@ class Renderer {
   static Eigen::Isometry3d lookAt(const Eigen::Vector3d& eye_world,
                                   const Eigen::Vector3d& look_at_world);
 
+  /// Makes the OpenGL context not current in the calling thread, so that another thread
+  /// can render with this renderer next (one thread at a time; the constructor leaves it
+  /// current in the constructing thread). Rendering makes it current again.
+  void release();
+
   /// Largest image this renderer can draw (RendererOptions::max_width_px/max_height_px).
   int maxWidth() const;
   int maxHeight() const;

@@ -95,7 +95,11 @@ class SimBoltFeatures final : public vision::ServoFeatureSource {
                   const SimBoltFeaturesOptions& options = {});
 
   double tailOffset_m() const override { return options_.tail_offset_m; }
+  /// Back to the state after construction: no queued frames, frame 0, the seed's noise.
+  models::DeviceStatus start() override;
   models::DeviceStatus measure(vision::BoltImagePoints& points) override;
+  /// "projected": the true points projected, not measured in images (the file comment).
+  std::string sourceName() const override { return "projected"; }
   std::string lastError() const override { return last_error_; }
 
   /// false: every following frame is kNoData (the bolt is hidden), until true again.
@@ -137,6 +141,13 @@ struct HoleMeasurement {
 /// "Hole_RoadSide_CrossArm"). Never throws for an unknown name: ok = false with the reason.
 HoleMeasurement measureHoleForServo(const World& world, const SimStereoCameraSetup& setup,
                                     const std::string& hole,
+                                    const HoleMeasurementOptions& options = {});
+/// The same with the true poses given: T_world_hole of the hole and T_world_left of the
+/// true left camera (World::trueWorldPose(setup.left_frame) * setup.T_frame_left_true),
+/// e.g. as they were at an earlier time.
+HoleMeasurement measureHoleForServo(const SimStereoCameraSetup& setup, const std::string& hole,
+                                    const Eigen::Isometry3d& T_world_hole,
+                                    const Eigen::Isometry3d& T_world_left,
                                     const HoleMeasurementOptions& options = {});
 
 }  // namespace linework::sim

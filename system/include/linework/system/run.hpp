@@ -1,5 +1,6 @@
-// The main job (`linework run`): a task sheet run in simulation by the eight agents of
-// one process, with its report, pictures and plots.
+// The main job (`linework run`): a task sheet run by the eight agents of one process on
+// the hardware of RunOptions::hardware (the simulation by default, or a recording), with
+// its report, pictures and plots.
 //
 // ## One run
 //
@@ -35,7 +36,10 @@
 // that cannot be written. report.json then has "record": {dir, frames, rejected,
 // movevf_samples, ok, error}.
 //
-// Key figures (results of the agents, physical units in the names):
+// Key figures (physical units in the names). The agents report what the controller knows
+// (sigma_mm, final_error_px, peak_force_N, model_depth_mm, t_start_s/t_end_s on the
+// hardware's clock, ...); in simulation the truth observer adds error_mm and every true_*
+// figure after the task (sim_system/truth_observer.hpp):
 //   Find    error_mm (found centre against the true hole centre), sigma_mm
 //   MoveP   true_tip_error_mm, true_tip_error_deg (true tip against the commanded pose on
 //           the TRUE hole frame), true_tcp_error_mm
@@ -59,27 +63,23 @@ struct RunOptions {
   int trials = 0;       ///< 0: one run (no distributions); N: N runs, seeds seed..seed+N-1.
   double task_timeout_s = 1800.0;
   std::string record_dir;  ///< "" = no recording (file comment).
+  /// The hardware of each trial (hardware_instance.hpp; replay_hardware.hpp chooses by
+  /// name). Required.
+  HardwareFactory hardware;
 };
 
 struct TrialOutcome {
   std::uint64_t seed = 0;
   tasks::TaskReport report;
   std::string perturbation_file;
-  /// "" when the simulation's truth agrees with the task's success; else why not (see
-  /// truthCheck). A trial succeeds when its task succeeded and this is "".
+  /// "" when the hardware's observer (the simulation's truth: sim_system::truthCheck)
+  /// agrees with the task's success; else why not. A trial succeeds when its task
+  /// succeeded and this is "".
   std::string truth_failure;
   bool succeeded() const {
     return report.status == tasks::TaskStatus::Succeeded && truth_failure.empty();
   }
 };
-
-/// The simulation's check of a succeeded task, beyond what the controller believes: every
-/// MoveFC that reported success must have the bolt's tip truly inside the bore by at least
-/// half the depth it reached by the model (true_depth_mm >= model_depth_mm / 2; the true
-/// depth differs from the model's by the entry-plane error, a few mm, when it is in).
-/// A MoveFC pushed into the air beside a wrongly found hole feels no force either, and
-/// only the truth tells it from a clean insertion. Returns "" or the reason.
-std::string truthCheck(const tasks::TaskReport& report);
 
 struct RunOutcome {
   std::vector<TrialOutcome> trials;

@@ -1,7 +1,7 @@
 // The controller assembled (He & Tatsuno, sections II-IV; DESIGN.md section 7): the
-// paper's eight agents, each an agents::Agent with its handler table on a thread of its
-// own, talking through the ZeroMQ bus (agents/bus.hpp), with the simulated hardware
-// behind the hardware agents.
+// paper's eight agents, each a class of its own (system/src/agents/) with its handler
+// table on a thread of its own, talking through the ZeroMQ bus (agents/bus.hpp), with the
+// hardware seam (models/hardware/) behind the hardware agents.
 //
 // ## The agents and what they handle (messages are the paper's Sender/Command/Contents)
 //
@@ -28,12 +28,12 @@
 //                         "robot_state" during motions; sends UpdateRobotDB (its measured
 //                         joints) to MotionPlanner, VisionSystem, CGDisplay after each.
 //   VehicleController     MoveVehicle (boom joints); then UpdateRobotDB to the others.
-//   VisionSystem          Find (Auto: render a stereo frame, vision::findHole; Manual: the
-//                         simulated operator clicks the true hole centre to the pixel),
-//                         vision::updateEnvironment, then UpdateEnvironmentDB to the
-//                         MotionPlanner and ArmController; publishes "tracked_pose".
-//   CGDisplay             Snapshot/<name>: a picture of the simulated scene from a free
-//                         viewpoint near the bolt and the hole (sim::Renderer::renderView).
+//   VisionSystem          Find (Auto: a frame of the stereo camera, vision::findHole; Manual:
+//                         the operator's clicks, ImagePointPicker), then UpdateEnvironmentDB
+//                         to every agent with DBs; publishes "tracked_pose".
+//   CGDisplay             Snapshot/<name>: a picture of what the controller believes (its
+//                         Robot DB at the reported state, its Environment DB) from a
+//                         viewpoint near the bolt and the hole (SceneRenderer).
 //
 // ## Task control (TaskPlanner; any sender, e.g. `linework send 'Man-machineInterface/Pause'`)
 //
@@ -74,33 +74,48 @@
 //     and the pose <hole> (ref world: the found centre, the axis of the Environment DB),
 //     so `linework eval DIR --estimates DIR/estimates` gives Find's error_mm again and
 //     `linework replay DIR --find <hole>` re-runs Find on the recorded images.
-// MoveVF servoes on image points that the simulation projects (sim::SimBoltFeatures),
-// not on rendered images, so it adds no dataset frame: what exists is recorded in
+// MoveVF servoes on the hardware's bolt feature source (in simulation the projected points
+// of sim::SimBoltFeatures, not rendered images), so it adds no dataset frame: what exists
+// is recorded in
 // DIR/movevf/points.csv (not part of the dataset format): per measurement
 //   move,t_s,frame,stamp_s,status,tip_left_u,tip_left_v,tail_left_u,tail_left_v,
-//   tip_right_u,tip_right_v,tail_right_u,tail_right_v,true_tip_x,true_tip_y,true_tip_z,
-//   true_hole_x,true_hole_y,true_hole_z
-// (px of the distorted images; true positions in the world, m; move = 1, 2, ... per MoveVF).
+//   tip_right_u,tip_right_v,tail_right_u,tail_right_v[,<the hardware's truth columns>]
+// (px of the distorted images; move = 1, 2, ... per MoveVF); in simulation the truth
+// columns are true_tip_x,true_tip_y,true_tip_z,true_hole_x,true_hole_y,true_hole_z (true
+// positions in the world, m; RecordingTruth, hardware_instance.hpp).
 // Two frames with the same simulation time (two Finds with nothing moving between) get
 // stamps 1 us apart (the format needs strictly increasing stamps). A frame the format
 // refuses is counted and skipped; a write failure stops the recording (the task goes on);
 // AgentHost::recording() says what happened.
 //
-// ControlMoveP carries the planned move's parameters (instruction frame, T_frame_target,
-// the paper's speeds, and the planner's T_base_goal), not its samples: the trajectory is a
-// deterministic function of them (servo::CartesianTrajectory), so the ArmController samples
-// it again at its own control period; it refuses the move if its resolution of the goal
-// differs from the planner's by more than 1e-6 m / 1e-6 rad (DBs out of step).
+// ControlMoveP carries the move as the MotionPlanner planned it, once (messages in
+// system/src/agents/messages.hpp: typed key=value fields): the planned start and goal of the
+// TCP in the arm base and the paper's speeds; the ArmController samples that trajectory at
+// its own control period and solves the IK from its measured position (the paper's split:
+// the motion planner makes the trajectory, the arm controller the IK and joint servo). It
+// refuses the move if the arm is more than 1e-6 m / 1e-6 rad from the planned start (Robot
+// DBs out of step).
 //
-// ## Simulated hardware
+// ## The hole, one piece of state
 //
-// The hardware agents (ArmController, VehicleController, VisionSystem, CGDisplay) share
-// one SimBackend: the World built from the PERTURBED Robot and Environment DBs (the
-// truth, drawn from the perturbation spec with the seed), the stereo camera rendered with
-// the perturbed rig; every controller holds the NOMINAL models. So the four must live in
-// one process (AgentHost refuses otherwise). The World is not thread-safe: every step and
-// render is under the backend's mutex. Each rendering agent has its own Renderer (an EGL
-// context belongs to one thread).
+// Find (VisionSystem) and MoveVF (ArmController) change a feature's world pose. The sender
+// encodes UpdateEnvironmentDB (feature, pose, covariance when measured, source), applies the
+// message as it travels to its own DB and sends it to the others, which apply it by the
+// same function (vision::updateEnvironment's rule); so every agent's DB holds the same
+// numbers, and a MoveP in the hole's frame after a MoveVF plans and executes against the
+// MoveVF's hole. The VisionSystem also publishes the pose, with its covariance, on
+// "tracked_pose" (the CGDisplay subscribes).
+//
+// ## Hardware (the seam: models/hardware/)
+//
+// The hardware agents (ArmController, VehicleController, VisionSystem, CGDisplay) share one
+// HardwareInstance (hardware_instance.hpp) made by the HardwareFactory given to the host:
+// the simulation (sim_system::simHardwareFactory: the World built from the PERTURBED DBs
+// while every agent holds the NOMINAL ones) or a recording (replay_hardware.hpp). So the
+// four live in one process (AgentHost refuses otherwise). Every agent holds its own
+// believed DBs; the hardware gives measurements only. No agent reads the simulation's
+// truth: the simulation's truth observer adds the true_* figures to the report after the
+// task (HardwareInstance::observe).
 //
 // ## Processes
 //
@@ -122,6 +137,7 @@
 #include <linework/agents/bus.hpp>
 #include <linework/models/environment.hpp>
 #include <linework/models/robot.hpp>
+#include <linework/system/hardware_instance.hpp>
 #include <linework/tasks/planner.hpp>
 #include <linework/tasks/registry.hpp>
 
@@ -129,7 +145,7 @@ namespace linework::system {
 
 /// The paper's eight agents, in its order.
 const std::vector<std::string>& agentNames();
-/// The four that drive the simulated hardware (one process).
+/// The four that drive the hardware (one process).
 const std::vector<std::string>& hardwareAgentNames();
 
 /// The system's configuration (system.yaml; see system/config/system.yaml).
@@ -149,6 +165,9 @@ struct SystemConfig {
   /// fails the task "agent X is not running".
   double startup_wait_s = 10.0;
 
+  /// The hardware of the hardware agents: "sim" (the simulation) or "replay:DIR" (a
+  /// recording); system.yaml `hardware:`, `linework run --hardware`.
+  std::string hardware = "sim";
   std::string perturbation_file = "sim/perturbations/default.yaml";  ///< "" = none.
   std::uint64_t seed = 1;
   /// Pace the simulation to the wall clock (sim time never ahead of wall time).
@@ -171,12 +190,6 @@ struct SystemConfig {
   static SystemConfig load(const std::string& path);
 };
 
-/// The perturbation that is the truth of a run (for the report).
-struct RunTruth {
-  std::string perturbation_yaml;  ///< sim::toYaml of the draw.
-  std::string description;        ///< sim::describe.
-};
-
 /// What a recording holds (AgentHost::recording()).
 struct RecordingInfo {
   std::string dir;  ///< "" when not recording.
@@ -196,11 +209,14 @@ struct BrokerInfo {
 class AgentHost {
  public:
   /// Starts `names` (each from agentNames(), except Man-machineInterface, which the CLI
-  /// is). Throws std::invalid_argument for an unknown name, a hardware agent without the
-  /// other three, or a bad config; models::ParseError for bad DB or perturbation files;
-  /// std::runtime_error when the broker cannot bind or the recording cannot be created.
+  /// is); the hardware agents on the hardware that `hardware` makes. Throws
+  /// std::invalid_argument for an unknown name, a hardware agent without the other three,
+  /// hardware agents without a factory, or a bad config; models::ParseError for bad DB or
+  /// perturbation files; std::runtime_error when the broker cannot bind or the recording
+  /// cannot be created.
   AgentHost(const SystemConfig& config, const std::vector<std::string>& names, bool host_broker,
-            std::shared_ptr<agents::BusContext> context = nullptr);
+            std::shared_ptr<agents::BusContext> context = nullptr,
+            const HardwareFactory& hardware = {});
   ~AgentHost();  ///< stop().
   AgentHost(const AgentHost&) = delete;
   AgentHost& operator=(const AgentHost&) = delete;
@@ -213,8 +229,11 @@ class AgentHost {
   BrokerInfo brokerInfo() const;
   /// Commands handled and rejected by the agent `name` of this host.
   std::pair<std::uint64_t, std::uint64_t> agentCounts(const std::string& name) const;
-  /// The drawn truth (empty when this host has no hardware).
+  /// The drawn truth (empty when this host has no hardware, or it has none).
   RunTruth truth() const;
+  /// The hardware of the hardware agents; nullptr when this host has none. For the run
+  /// harness (HardwareInstance::observe), never for an agent.
+  HardwareInstance* hardware() const;
   /// The recording (SystemConfig::record); final after stop(), which closes it.
   RecordingInfo recording() const;
 

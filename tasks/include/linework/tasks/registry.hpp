@@ -80,11 +80,14 @@ struct FieldSpec {
   std::string name;  ///< Short name used in messages and by CommandLine::field().
   FieldKind kind = FieldKind::Number;
   std::string unit;                  ///< Sheet unit ("cm/s"); "" for none.
-  double to_si = 1.0;                ///< SI value = sheet value * to_si (Number, Integer).
-  std::optional<Range> range;        ///< In sheet units (Number, Integer).
+  double to_si = 1.0;                ///< SI value = sheet value * to_si (Number, Integer, Vector).
+  std::optional<Range> range;        ///< In sheet units (Number, Integer, Vector).
   std::vector<std::string> choices;  ///< Choice.
   std::optional<models::FeatureType> feature_type;  ///< Feature: required type.
   std::string description;
+  int size = 0;  ///< Vector: how many numbers (at least 1).
+  /// A key=value message may leave it out (key_values.hpp); positional sheets ignore it.
+  bool optional = false;
 
   static FieldSpec number(std::string name, std::string unit, double to_si, Range range,
                           std::string description);
@@ -95,6 +98,10 @@ struct FieldSpec {
   static FieldSpec of(std::string name, FieldKind kind, std::string description);
   static FieldSpec feature(std::string name, std::optional<models::FeatureType> type,
                            std::string description);
+  /// `size` numbers in one field, comma-separated; SI value = sheet value * to_si. A
+  /// `range`, when set afterwards, applies to every number (in sheet units).
+  static FieldSpec vector(std::string name, int size, std::string unit, double to_si,
+                          std::string description);
   /// How many raw '/'-fields it takes: 16 for a Pose, 1 otherwise (JointTargets: the rest).
   int width() const;
 };
@@ -129,7 +136,8 @@ struct CommandSchema {
   std::vector<FieldSpec> fields;  ///< After the command name; a JointTargets field last.
   CommandCheck check;             ///< Optional.
 
-  /// "MoveP/arm/frame/velocity[cm/s]/..." for messages and listings.
+  /// "MoveP/arm/frame/velocity[cm/s]/..." for messages and listings; a Vector reads
+  /// "covariance[36 numbers]" or, with a unit, "covariance[36 numbers, cm]".
   std::string usage() const;
   /// Number of raw fields after the name (-1 when a JointTargets field takes the rest).
   int rawFieldCount() const;
@@ -191,7 +199,7 @@ class CommandRegistry {
   /// Registers `schema` with `handler` (may be empty: bind() later). Throws
   /// std::invalid_argument for a duplicate name ("command 'MoveP' is already registered
   /// (built-in)") or a bad schema (empty or non-word name, no agent, a JointTargets
-  /// field not last, a Choice without choices, a range with lo > hi).
+  /// field not last, a Choice without choices, a Vector of size < 1, a range with lo > hi).
   void add(CommandSchema schema, CommandHandler handler = {}, std::string origin = "built-in");
   /// Sets the handler of a registered command. Throws std::invalid_argument if unknown.
   void bind(const std::string& name, CommandHandler handler);
@@ -227,9 +235,17 @@ class CommandRegistry {
 /// Registers Find, MoveP, MoveVF, MoveFC, Gripper, Wait and MoveVehicle (COMMANDS.md).
 void addBuiltinCommands(CommandRegistry& registry);
 
+/// How typeLine() names a field in its messages.
+enum class FieldNaming {
+  Positional,  ///< "MoveP field 4 (velocity)": counted from 1 at the command name (sheets).
+  KeyValue,    ///< "field 'velocity'": for key=value messages (key_values.hpp).
+};
+
 /// Typed fields of a raw line against `schema` (used by buildCommandTable). Errors go to
-/// `out`; returns nullopt when there was any.
+/// `out`; returns nullopt when there was any. Every field of the schema is typed,
+/// `optional` or not.
 std::optional<CommandLine> typeLine(const RawLine& raw, const CommandSchema& schema,
-                                    const SheetContext& context, Diagnostics& out);
+                                    const SheetContext& context, Diagnostics& out,
+                                    FieldNaming naming = FieldNaming::Positional);
 
 }  // namespace linework::tasks

@@ -15,7 +15,9 @@
 // on is a comment; blank lines and comment lines are skipped; a line is split at every
 // '/', and spaces and tabs around a field are trimmed (the column of a field is that
 // of its first non-blank character). An empty field ("a//b", a trailing '/') and a
-// control character are errors. The first field is the command name.
+// control character are errors. The first field is the command name. A Vector field
+// (FieldKind::Vector) is one field of comma-separated numbers, e.g. `0.5,0,1e-6`; blanks
+// around each number are trimmed.
 //
 // The Task knowledge DB is a folder of sheets named `TaskOrder_<Task>.txt` (the
 // paper's "TaskOlder_InsertBolt.txt", spelt right); a TaskInstruction names <Task>.
@@ -111,13 +113,14 @@ enum class FieldKind {
   Feature,       ///< A feature of the Environment DB (optionally of one type).
   Pose,          ///< 16 fields: the paper's 4x4 matrix, row major, translation in cm.
   JointTargets,  ///< The rest of the line as pairs joint/value of platform joints.
+  Vector,        ///< One field of FieldSpec::size comma-separated finite numbers, to SI.
 };
 
 /// A field of a typed command line. Only the members of its kind are meaningful.
 struct FieldValue {
   std::string name;  ///< The schema's field name, e.g. "velocity".
   FieldKind kind = FieldKind::Name;
-  std::string text;  ///< As written (a Pose: its 16 fields joined by '/').
+  std::string text;  ///< As written (a Pose: its 16 fields joined by '/'; a Vector: with commas).
   models::SourceLocation where;
   double value = 0.0;  ///< Number, Integer: in SI (the schema's conversion applied).
   bool flag = false;   ///< Boolean.
@@ -125,6 +128,7 @@ struct FieldValue {
   Eigen::Isometry3d pose = Eigen::Isometry3d::Identity();  ///< Pose, translation in m.
   /// JointTargets: (joint name, position in rad or m), in the order written.
   std::vector<std::pair<std::string, double>> joints;
+  std::vector<double> numbers;  ///< Vector: in SI, in the order written.
 };
 
 /// One typed, checked command of the command table.

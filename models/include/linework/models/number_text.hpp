@@ -1,0 +1,15 @@
+// Numbers as text, one way across Linework: reports and messages use these.
+#pragma once
+
+#include <string>
+
+namespace linework::models {
+
+/// Round-trips a double: 17 significant digits ("%.17g"); "nan", "inf", "-inf" as printf.
+std::string exactText(double v);
+
+/// `digits` decimals ("%.*f"); "nan" for any non-finite value; a negative zero after
+/// rounding ("-0.000") is written without its sign.
+std::string fixedText(double v, int digits = 3);
+
+}  // namespace linework::models
