@@ -6,6 +6,7 @@
 
 #include <linework/agents/agent.hpp>
 #include <linework/models/kinematics.hpp>
+#include <linework/system/replay_hardware.hpp>
 #include <linework/system/system.hpp>
 
 #include "support/fake_hardware.hpp"
@@ -168,4 +169,30 @@ TEST(AgentsOnFakeHardware, MalformedTypedMessagesAreRejectedWithTheSchemasText) 
   EXPECT_THAT(a.reason, HasSubstr("expected name=value, got '16 numbers'"));
   // Still running.
   EXPECT_EQ(r.query("MotionPlanner", "Hole_RoadSide_CrossArm").size(), 2u);
+}
+
+// The hardware is named in system.yaml (`hardware:`) and chosen by name; a wrong name says
+// where and what is expected, and "sim" in a build without the simulation says so.
+TEST(SystemHardware, TheHardwareIsSimOrReplayByName) {
+  const auto dir = testTempDir();
+  const auto file = (dir / "system.yaml").string();
+  writeText(file, "format: linework-system\nversion: 1\nhardware: robot\n");
+  try {
+    (void)ls::SystemConfig::load(file);
+    FAIL() << "no error";
+  } catch (const linework::models::ParseError& e) {
+    EXPECT_EQ(std::string(e.what()), file + ":3:11: hardware: 'robot' is not sim or replay:DIR");
+  }
+  writeText(file, "format: linework-system\nversion: 1\nhardware: replay:/data/rec1\n");
+  EXPECT_EQ(ls::SystemConfig::load(file).hardware, "replay:/data/rec1");
+  try {
+    (void)ls::hardwareFactory("sim", {});
+    FAIL() << "no error";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_EQ(std::string(e.what()),
+              "hardware sim: this Linework was built without the simulation "
+              "(LINEWORK_WITH_SIM=OFF)");
+  }
+  EXPECT_THROW((void)ls::hardwareFactory("replay:", {}), std::invalid_argument);
+  EXPECT_TRUE(bool(ls::hardwareFactory("replay:/data/rec1", {})));
 }

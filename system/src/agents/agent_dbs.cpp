@@ -35,6 +35,10 @@ int AgentDbs::applyRobotUpdate(const std::vector<std::string>& fields) {
     if (eq == std::string::npos)
       throw std::invalid_argument("expected joint=value, got '" + kv + "'");
     const std::string joint = kv.substr(0, eq);
+    if (joint == "stamp_s") {
+      robot_stamp_s = detail::toNumber(kv.substr(eq + 1), "stamp_s");
+      continue;
+    }
     if (!robot.findJoint(joint))
       throw std::invalid_argument("no joint '" + joint + "' in the Robot DB");
     robot.state.positions[joint] = detail::toNumber(kv.substr(eq + 1), joint);
@@ -92,8 +96,8 @@ const std::vector<std::string>& dbAgents() {
 }
 
 std::vector<std::string> robotStateFields(const models::RobotModel& robot,
-                                          const std::vector<std::string>& joints) {
-  std::vector<std::string> f;
+                                          const std::vector<std::string>& joints, double stamp_s) {
+  std::vector<std::string> f = {"stamp_s=" + detail::exact(stamp_s)};
   for (const auto& j : joints) {
     const auto it = robot.state.positions.find(j);
     f.push_back(j + "=" + detail::exact(it == robot.state.positions.end() ? 0.0 : it->second));

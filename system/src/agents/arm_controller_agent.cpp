@@ -97,7 +97,7 @@ class ArmControllerAgent final : public HostedAgent {
     ctl_.storeState(dbs_.robot);
     dbs_.refresh();
     agents::notify(agent, dbAgents(), "UpdateRobotDB",
-                   robotStateFields(dbs_.robot, dbs_.robot.armJointNames()));
+                   robotStateFields(dbs_.robot, dbs_.robot.armJointNames(), hw_.clock->now_s()));
   }
 
   void addTimes(CommandResult& r, double t_start_s) const {

@@ -47,7 +47,9 @@ class CGDisplayAgent final : public HostedAgent {
   static constexpr const char* kName = "CGDisplay";
 
   /// A streamed state: the arm's joints (robot_state: time, then the arm's joints in the
-  /// Robot DB's order) or a tracked pose; a malformed one is logged and dropped.
+  /// Robot DB's order) or a tracked pose; a malformed one is logged and dropped. The stream
+  /// and the UpdateRobotDB commands come by different sockets: a stream message measured
+  /// before the state the DB holds (robot_stamp_s) is old and dropped.
   void onState(const std::string& topic, const Message& m) {
     try {
       if (topic == "robot_state") {
@@ -55,6 +57,9 @@ class CGDisplayAgent final : public HostedAgent {
         if (m.fields.size() != names.size() + 1)
           throw std::invalid_argument("robot_state needs the time and " +
                                       std::to_string(names.size()) + " joints");
+        const double stamp_s = detail::toNumber(m.fields[0], "robot_state time");
+        if (stamp_s <= dbs_.robot_stamp_s) return;
+        dbs_.robot_stamp_s = stamp_s;
         for (std::size_t i = 0; i < names.size(); ++i)
           dbs_.robot.state.positions[names[i]] =
               detail::toNumber(m.fields[i + 1], "robot_state " + names[i]);

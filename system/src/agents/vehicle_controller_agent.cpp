@@ -55,7 +55,7 @@ class VehicleControllerAgent final : public HostedAgent {
     vc_.readNow();
     vc_.storeState(dbs_.robot);
     dbs_.refresh();
-    agents::notify(agent, dbAgents(), "UpdateRobotDB", robotStateFields(dbs_.robot, names));
+    agents::notify(agent, dbAgents(), "UpdateRobotDB", robotStateFields(dbs_.robot, names, hw_.clock->now_s()));
     if (st != servo::ControlStatus::kDone)
       return CommandResult::failure("MoveVehicle: " + std::string(servo::toString(st)) + " " +
                                     vc_.lastError());
