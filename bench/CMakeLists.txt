@@ -55,11 +55,12 @@ target_link_libraries(agents_bus_bench PRIVATE linework::agents cppzmq benchmark
 
 add_executable(servo_move_vf_bench servo_move_vf_bench.cpp)
 target_link_libraries(servo_move_vf_bench PRIVATE linework::servo linework::sim linework::calibration
-                      benchmark::benchmark)
+                      linework::system linework::sim_system benchmark::benchmark)
 target_include_directories(servo_move_vf_bench PRIVATE ${PROJECT_SOURCE_DIR}/tests)
 
 add_executable(servo_move_fc_bench servo_move_fc_bench.cpp)
-target_link_libraries(servo_move_fc_bench PRIVATE linework::servo linework::sim benchmark::benchmark)
+target_link_libraries(servo_move_fc_bench PRIVATE linework::servo linework::sim linework::system
+                      linework::sim_system benchmark::benchmark)
 target_include_directories(servo_move_fc_bench PRIVATE ${PROJECT_SOURCE_DIR}/tests)
 
 # `linework replay --rate max` on the sample dataset: frames/s, real-time factor, CPU per frame.

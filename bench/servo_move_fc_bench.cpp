@@ -16,6 +16,13 @@
 //                            off the hole with a 1 mm spiral; and the spiral finding the hole
 //                            3.5 mm off (beyond the chamfer's 2.5 mm catch). Prints status and
 //                            message.
+//   MoveFCInTheScenario      MoveFC in the InsertBolt scenario, the main job's wiring
+//                            (system/scenario.hpp): the eight agents on the simulation run
+//                            tasks/sheets/TaskOrder_InsertBolt.txt, LINEWORK_SCENARIO_TRIALS
+//                            (20) trials from seed 1 of sim/perturbations/default.yaml (as
+//                            `linework run --trials N --seed 1`: the same MoveFC figures). The
+//                            rig trials above are controlled experiments of MoveFC's capture
+//                            range; these predict the main job.
 //   MoveFCControlPerPeriod   the control computation per period (F/T processing, model FK,
 //                            admittance, the streamer's IK and limits): wall time of run()
 //                            minus the time spent stepping the physics, per period (manual
@@ -26,6 +33,12 @@
 
 #include <algorithm>
 #include <cstdio>
+#include <cmath>
+#include <filesystem>
+#include <linework/sim_system/sim_hardware.hpp>
+#include <linework/system/run.hpp>
+#include <linework/system/scenario.hpp>
+#include <numeric>
 #include <servo/move_fc_trial.hpp>
 #include <support/property.hpp>
 
@@ -158,6 +171,51 @@ void MoveFCBlockedAndMissed(benchmark::State& state) {
   }
 }
 BENCHMARK(MoveFCBlockedAndMissed)->Iterations(1)->Unit(benchmark::kSecond);
+
+void MoveFCInTheScenario(benchmark::State& state) {
+  const char* env = std::getenv("LINEWORK_SCENARIO_TRIALS");
+  const int n = env ? std::max(1, std::atoi(env)) : 20;
+  for (auto _ : state) {
+    system::RunOptions o;
+    o.sheet = "tasks/sheets/TaskOrder_InsertBolt.txt";
+    o.trials = n;
+    o.config.seed = 1;
+    o.config.perturbation_file = "sim/perturbations/default.yaml";
+    o.config.out_dir = (std::filesystem::temp_directory_path() / "linework_movefc_bench").string();
+    o.config.pictures = false;
+    o.hardware = sim_system::simHardwareFactory();
+    const system::RunOutcome out = system::runTask(o);
+    std::vector<double> depth, peak, sensed, duration;
+    int inserted = 0, reached = 0;
+    for (const system::TrialOutcome& t : out.trials) {
+      const tasks::CommandRecord* fc = system::findRecord(t.report, "MoveFC");
+      if (!fc || fc->status == tasks::CommandStatus::Skipped) continue;
+      ++reached;
+      inserted += t.succeeded();
+      depth.push_back(system::resultNumber(*fc, "true_depth_mm"));
+      peak.push_back(system::resultNumber(*fc, "true_peak_contact_force_N"));
+      sensed.push_back(system::resultNumber(*fc, "peak_force_N"));
+      duration.push_back(system::resultNumber(*fc, "t_end_s") - system::resultNumber(*fc, "t_start_s"));
+    }
+    const auto mean = [](const std::vector<double>& v) {
+      return v.empty() ? NAN : std::accumulate(v.begin(), v.end(), 0.0) / v.size();
+    };
+    const auto pct = [](std::vector<double> v, double q) {
+      if (v.empty()) return double(NAN);
+      std::sort(v.begin(), v.end());
+      return v[std::min(v.size() - 1, size_t(q * (v.size() - 1) + 0.5))];
+    };
+    std::printf(
+        "MoveFC in the InsertBolt scenario, %d trials from seed 1: reached %d, inserted (task "
+        "and truth) %d; true depth mean %.2f mm, min %.2f mm; true peak contact force mean %.1f "
+        "N, p95 %.1f N, p99 %.1f N, max %.1f N; sensed peak max %.1f N; time mean %.2f s\n",
+        n, reached, inserted, mean(depth), pct(depth, 0), mean(peak), pct(peak, 0.95),
+        pct(peak, 0.99), pct(peak, 1), pct(sensed, 1), mean(duration));
+    state.counters["inserted_pct"] = 100.0 * inserted / n;
+    state.counters["true_peak_p99_N"] = pct(peak, 0.99);
+  }
+}
+BENCHMARK(MoveFCInTheScenario)->Iterations(1)->Unit(benchmark::kSecond);
 
 void MoveFCControlPerPeriod(benchmark::State& state) {
   TrialSetup s;

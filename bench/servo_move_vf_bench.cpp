@@ -1,53 +1,40 @@
-// MoveVF benchmarks (issue 7):
+// MoveVF benchmarks:
 //  1. servo computation per iteration (features -> control law: undistortion, two stereo
 //     triangulations, filter, the 8x6 interaction matrix from ViSP's vpFeaturePoint, its
-//     SVD pseudo-inverse, the gain) in ms, Google Benchmark, on a recorded-like frame;
-//  2. the acceptance run: N seeded trials (default 100) of sim/perturbations/movevf.yaml,
-//     MoveP then MoveVF, judged on the ground truth: success rate (within 0.3 mm of the
-//     true hole axis and 0.5 deg of its direction), MoveP's error, time to converge.
+//     SVD pseudo-inverse, the gain) in ms, Google Benchmark, on a fixed frame;
+//  2. MoveVF in the InsertBolt scenario, the main job's wiring (system/scenario.hpp): the
+//     eight agents on the simulation run the sheet's lines up to its first MoveVF, N seeded
+//     trials (seeds S.., default 1.. as `linework run --trials N --seed 1`) of the
+//     perturbation spec (default sim/perturbations/default.yaml); the truth observer's
+//     figures: how often MoveVF aligned, the true tip's distance from the true hole axis and
+//     angle, time to converge (robot time), and the hole input's own error. The same seeds
+//     of `linework run` give the same MoveVF figures.
 //
-//   build/.../bench/servo_move_vf_bench [trials] [bolt_sigma_px] [hole_sigma_px] [tolerance_px]
-//       [settle_error_px] [settle_start_px]
+//   build/.../bench/servo_move_vf_bench [trials] [first_seed] [perturbation.yaml]
 //       [--benchmark_filter=...]
-// Run from the source tree. Diagnostics (environment): LINEWORK_BENCH_VERBOSE=1 prints every
-// trial with its MoveP standoff and roll and its end error split into the hole input's own
-// error (the measurement against the same without noise) and the rest;
-// LINEWORK_BENCH_SEED the first seed (1000); LINEWORK_BENCH_TIMEOUT_S MoveVF's timeout
-// (30 s); LINEWORK_BENCH_HOLE_ROT_DEG the hole's orientation error per axis.
+// Run from the source tree.
 #include <benchmark/benchmark.h>
 
 #include <algorithm>
 #include <cstdio>
 #include <cstdlib>
+#include <filesystem>
+#include <fstream>
 #include <numeric>
 #include <vector>
 
-#include "../apps/src/tune_vf_scenario.hpp"
+#include <linework/calibration/calibration_file.hpp>
+#include <linework/servo/move_vf.hpp>
+#include <linework/servo/pose_streamer.hpp>
+#include <linework/sim/servo_features.hpp>
+#include <linework/sim/world.hpp>
+#include <linework/sim_system/sim_hardware.hpp>
+#include <linework/system/run.hpp>
+#include <linework/system/scenario.hpp>
 
 namespace {
 
 using namespace linework;
-namespace vf = linework::apps::vf;
-
-vf::Scenario load() {
-  return vf::loadScenario("models/robots/lw6_boom/robot.yaml",
-                          "models/scenes/pole_crossarm/environment.yaml",
-                          "sim/perturbations/movevf.yaml");
-}
-
-double g_tolerance_px = 0.015;
-servo::MoveVFRequest g_defaults;  // the settle fields (arguments 5 and 6)
-
-servo::MoveVFRequest request() {
-  servo::MoveVFRequest r = g_defaults;
-  r.gain = {servo::GainLaw::kConstant, 1.0, 0.0, 0.0};
-  r.filter_time_constant_s = 0.2;
-  r.tolerance_px = g_tolerance_px;
-  r.hold_frames = 10;
-  r.timeout_s = 30.0;
-  if (const char* v = std::getenv("LINEWORK_BENCH_TIMEOUT_S")) r.timeout_s = std::atof(v);
-  return r;
-}
 
 /// A feature source that replays one fixed frame (the bolt's true pixels at the start) so
 /// the benchmark measures one MoveVF iteration: features -> control law, plus the
@@ -69,21 +56,28 @@ class FixedFrame final : public vision::ServoFeatureSource {
 };
 
 void BM_MoveVFIteration(benchmark::State& state) {
-  const vf::Scenario sc = load();
-  sim::World world = sim::World::build(sc.robot, sc.scene);
-  const sim::SimStereoCameraSetup setup{sc.rig, sc.rig};
-  const sim::HoleMeasurement hole = sim::measureHoleForServo(world, setup, sc.hole);
+  const models::RobotModel robot = models::loadRobot("models/robots/lw6_boom/robot.yaml");
+  const models::Environment scene =
+      models::Environment::load("models/scenes/pole_crossarm/environment.yaml");
+  const models::StereoRig rig = calibration::readStereoCalibration(robot.stereo->calibration_path).rig;
+  sim::World world = sim::World::build(robot, scene);
+  const sim::SimStereoCameraSetup setup{rig, rig};
+  const sim::HoleMeasurement hole = sim::measureHoleForServo(world, setup, "Hole_RoadSide_CrossArm");
   sim::SimBoltFeatures bolt(world, setup);
   vision::BoltImagePoints p;
   bolt.truePixels(p);
   FixedFrame frames(p);
-  servo::PoseStreamer streamer(sc.robot, world.arm(), "bolt_tip");
+  servo::PoseStreamer streamer(robot, world.arm(), "bolt_tip");
   streamer.start();
-  servo::MoveVFRequest r = request();
+  servo::MoveVFRequest r;
+  r.gain = {servo::GainLaw::kConstant, 1.0, 0.0, 0.0};
+  r.filter_time_constant_s = 0.2;
+  r.tolerance_px = 0.02;
+  r.hold_frames = 10;
   r.T_left_hole = hole.T_left_hole * Eigen::Translation3d(0.01, 0.005, 0.03);
   r.max_velocity_mps = 1e-9;  // the arm stays put: each iteration is the same computation
   r.max_angular_velocity_radps = 1e-9;
-  const servo::MoveVF vf(sc.rig);
+  const servo::MoveVF vf(rig);
   const int per_run = 50;
   for (auto _ : state) {
     int n = 0;
@@ -95,58 +89,46 @@ void BM_MoveVFIteration(benchmark::State& state) {
 }
 BENCHMARK(BM_MoveVFIteration)->Unit(benchmark::kMillisecond);
 
-void acceptance(int n, double bolt_sigma, double hole_sigma) {
-  vf::Scenario sc = load();
-  sc.bolt_sigma_px = bolt_sigma;
-  sc.hole_sigma_px = hole_sigma;
-  // Diagnostics: LINEWORK_BENCH_HOLE_ROT_DEG sets the hole's orientation error per axis.
-  if (const char* rot = std::getenv("LINEWORK_BENCH_HOLE_ROT_DEG"))
-    sc.hole_rotation_sigma_rad = std::atof(rot) * M_PI / 180;
-  int aligned = 0, ok = 0, movep_far = 0, setup_failed = 0;
-  std::vector<double> mm, deg, movep_mm, t_conv, iter_ms, settle_s, settle_frames, corrections;
-  const int seed0 =
-      std::getenv("LINEWORK_BENCH_SEED") ? std::atoi(std::getenv("LINEWORK_BENCH_SEED")) : 1000;
-  for (int i = 0; i < n; ++i) {
-    const vf::Trial t = vf::runTrial(sc, seed0 + i, request());
-    if (!t.setup_ok) {
+/// N trials of the scenario up to MoveVF; prints the distributions.
+void scenario(int n, std::uint64_t seed, const std::string& spec) {
+  namespace fs = std::filesystem;
+  const fs::path dir = fs::temp_directory_path() / "linework_movevf_bench";
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+  const std::string sheet = (dir / "TaskOrder_MoveVFBench.txt").string();
+  std::ofstream(sheet) << system::sheetUpTo("tasks/sheets/TaskOrder_InsertBolt.txt", "MoveVF", {},
+                                            tasks::CommandRegistry::withBuiltins());
+  system::RunOptions o;
+  o.sheet = sheet;
+  o.trials = n;
+  o.config.seed = seed;
+  o.config.perturbation_file = spec;
+  o.config.out_dir = (dir / "out").string();
+  o.config.pictures = false;
+  o.hardware = sim_system::simHardwareFactory();
+  const system::RunOutcome out = system::runTask(o);
+  std::vector<double> mm, deg, t_conv, iterations, input_mm, find_mm;
+  int aligned = 0, setup_failed = 0, within = 0;
+  for (const system::TrialOutcome& t : out.trials) {
+    const tasks::CommandRecord* vf = system::findRecord(t.report, "MoveVF");
+    if (const tasks::CommandRecord* find = system::findRecord(t.report, "Find"))
+      if (const double e = system::resultNumber(*find, "error_mm"); std::isfinite(e))
+        find_mm.push_back(e);
+    if (!vf || vf->status == tasks::CommandStatus::Skipped) {
       ++setup_failed;
-      std::printf("seed %d: set-up failed: %s\n", seed0 + i, t.message.c_str());
+      std::printf("seed %llu: set-up failed: %s\n", static_cast<unsigned long long>(t.seed),
+                  t.report.message.c_str());
       continue;
     }
-    movep_mm.push_back(t.movep_axis_error_m * 1e3);
-    movep_far += t.movep_axis_error_m >= 3e-3;
-    mm.push_back(t.axis_error_m * 1e3);
-    deg.push_back(t.angle_rad * 180 / M_PI);
-    if (t.vf.ok()) {
+    const auto num = [&](const char* key) { return system::resultNumber(*vf, key); };
+    mm.push_back(num("true_axis_distance_mm"));
+    deg.push_back(num("true_axis_angle_deg"));
+    input_mm.push_back(num("true_input_error_mm"));
+    if (vf->status == tasks::CommandStatus::Succeeded) {
       ++aligned;
-      t_conv.push_back(t.vf.duration_s);
-    }
-    if (t.vf.iterations > 0) iter_ms.push_back(1e3 * t.vf_wall_s / t.vf.iterations);
-    const bool good = t.vf.ok() && t.axis_error_m < 0.3e-3 && t.angle_rad < 0.5 * M_PI / 180;
-    ok += good;
-    if (t.vf.settle_start_s >= 0) {
-      settle_s.push_back(t.vf.duration_s - t.vf.settle_start_s);
-      settle_frames.push_back(t.vf.settle_frames);
-      corrections.push_back(t.vf.settle_corrections);
-    }
-    if (!good || std::getenv("LINEWORK_BENCH_VERBOSE")) {
-      std::printf("seed %d: %.3f mm, %.3f deg; %s\n", seed0 + i, t.axis_error_m * 1e3,
-                  t.angle_rad * 180 / M_PI, t.vf.report().c_str());
-      // The input's own share: the hole measurement's goal offset and axis direction
-      // against the exact (noise-free) measurement, next to the final tip offset and bolt
-      // direction against the true axis (hole frame x, y; mm and deg).
-      const Eigen::Vector2d dt = (t.tip_offset_m - t.hole_goal_offset_m) * 1e3;
-      const Eigen::Vector2d da = (t.bolt_dir - t.hole_axis_dir) * 180 / M_PI;
-      std::printf(
-          "  MoveP standoff %.0f mm roll %.0f deg; hole input %.3f mm %.3f deg; tip (%.3f, "
-          "%.3f) mm = input (%.3f, %.3f) + rest (%.3f, %.3f) [%.3f]; dir (%.3f, %.3f) deg = "
-          "input (%.3f, %.3f) + rest (%.3f, %.3f) [%.3f]\n",
-          t.movep_standoff_m * 1e3, t.movep_roll_rad * 180 / M_PI, t.hole_axis_error_m * 1e3,
-          t.hole_angle_rad * 180 / M_PI, t.tip_offset_m.x() * 1e3, t.tip_offset_m.y() * 1e3,
-          t.hole_goal_offset_m.x() * 1e3, t.hole_goal_offset_m.y() * 1e3, dt.x(), dt.y(), dt.norm(),
-          t.bolt_dir.x() * 180 / M_PI, t.bolt_dir.y() * 180 / M_PI,
-          t.hole_axis_dir.x() * 180 / M_PI, t.hole_axis_dir.y() * 180 / M_PI, da.x(), da.y(),
-          da.norm());
+      t_conv.push_back(num("t_end_s") - num("t_start_s"));
+      iterations.push_back(num("iterations"));
+      within += mm.back() < 1.0 && deg.back() < 0.5;
     }
   }
   const auto mean = [](const std::vector<double>& v) {
@@ -158,26 +140,25 @@ void acceptance(int n, double bolt_sigma, double hole_sigma) {
     return v[std::min(v.size() - 1, size_t(q * (v.size() - 1) + 0.5))];
   };
   std::printf(
-      "MoveVF acceptance, %d trials (movevf.yaml, bolt %.3g px, hole %.3g px, constant gain 1, "
-      "tolerance %.3g px x 10 frames, 40 Hz, 1 frame latency):\n",
-      n, bolt_sigma, hole_sigma, g_tolerance_px);
-  std::printf("  set-up failures %d\n", setup_failed);
-  std::printf("  MoveP alone: off the true axis mean %.2f mm, min %.2f mm; >= 3 mm in %d/%zu\n",
-              mean(movep_mm), pct(movep_mm, 0), movep_far, movep_mm.size());
-  std::printf("  MoveVF: aligned %d/%zu; within 0.3 mm and 0.5 deg: %d/%d (%.1f%%)\n", aligned,
-              mm.size(), ok, n, 100.0 * ok / n);
+      "MoveVF in the InsertBolt scenario, %d trials from seed %llu (%s; the main job's Find, "
+      "MoveP, camera rate and MoveVF line):\n",
+      n, static_cast<unsigned long long>(seed), spec.c_str());
+  std::printf("  set-up failures (Find, MoveP) %d\n", setup_failed);
+  std::printf("  Find: error mean %.2f mm, p95 %.2f mm, max %.2f mm\n", mean(find_mm),
+              pct(find_mm, 0.95), pct(find_mm, 1));
+  std::printf("  MoveVF: aligned %d/%zu; aligned within 1.0 mm and 0.5 deg: %d\n", aligned,
+              mm.size(), within);
   std::printf(
-      "  MoveVF final: axis mean %.3f mm, p99 %.3f mm, max %.3f mm; angle mean %.3f deg, "
-      "p99 %.3f deg, max %.3f deg\n",
-      mean(mm), pct(mm, 0.99), pct(mm, 1), mean(deg), pct(deg, 0.99), pct(deg, 1));
+      "  MoveVF final: axis mean %.3f mm, p95 %.3f mm, p99 %.3f mm, max %.3f mm; angle mean "
+      "%.3f deg, p95 %.3f deg, max %.3f deg\n",
+      mean(mm), pct(mm, 0.95), pct(mm, 0.99), pct(mm, 1), mean(deg), pct(deg, 0.95), pct(deg, 1));
+  std::printf("  the hole input's own error (against a perfect Find): mean %.3f mm, p95 %.3f mm\n",
+              mean(input_mm), pct(input_mm, 0.95));
   std::printf(
-      "  time to converge mean %.2f s, max %.2f s; servo computation (incl. streamer IK) "
-      "%.3f ms per iteration\n",
-      mean(t_conv), pct(t_conv, 1), mean(iter_ms));
-  std::printf(
-      "  settle phase in %zu trials: mean %.2f s (max %.2f s), %.0f frames averaged, %.1f "
-      "corrections\n",
-      settle_s.size(), mean(settle_s), pct(settle_s, 1), mean(settle_frames), mean(corrections));
+      "  time to converge (robot time) mean %.2f s, median %.2f s, max %.2f s; iterations mean "
+      "%.0f\n",
+      mean(t_conv), pct(t_conv, 0.5), pct(t_conv, 1), mean(iterations));
+  fs::remove_all(dir);
 }
 
 }  // namespace
@@ -186,11 +167,8 @@ int main(int argc, char** argv) {
   benchmark::Initialize(&argc, argv);
   benchmark::RunSpecifiedBenchmarks();
   const int n = argc > 1 ? std::atoi(argv[1]) : 100;
-  const double bolt = argc > 2 ? std::atof(argv[2]) : 0.1;
-  const double hole = argc > 3 ? std::atof(argv[3]) : 0.01;
-  if (argc > 4) g_tolerance_px = std::atof(argv[4]);
-  if (argc > 5) g_defaults.settle_error_px = std::atof(argv[5]);
-  if (argc > 6) g_defaults.settle_start_px = std::atof(argv[6]);
-  if (n > 0) acceptance(n, bolt, hole);
+  const std::uint64_t seed = argc > 2 ? std::strtoull(argv[2], nullptr, 10) : 1;
+  const std::string spec = argc > 3 ? argv[3] : "sim/perturbations/default.yaml";
+  if (n > 0) scenario(n, seed, spec);
   return 0;
 }

@@ -19,6 +19,7 @@ linework_add_module(system
     src/report.cpp
     src/config.cpp
     src/run.cpp
+    src/scenario.cpp
     src/pictures.cpp
   PUBLIC_DEPS linework::models linework::tasks linework::agents
   PRIVATE_DEPS linework::servo linework::vision linework::calibration linework::datasets

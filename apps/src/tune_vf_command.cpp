@@ -1,10 +1,9 @@
-// `linework tune-vf`: runs MoveVF in simulation under perturbations for a grid of gains
-// and reports, per gain, how it converges (issue 7, item 3).
+// `linework tune-vf`: MoveVF over a grid of gains in the InsertBolt scenario, the main job's
+// wiring (system/scenario.hpp), and a recommendation.
 //
-//   linework tune-vf [--robot R] [--scene S] [--perturbation SPEC.yaml]
-//                    --gains GRID [--trials N] [--seed S] --out DIR
-//                    [--bolt-sigma PX] [--hole-sigma PX] [--tolerance PX] [--filter S]
-//                    [--timeout S] [--settle-error PX] [--no-plots]
+//   linework tune-vf [--sheet TaskOrder_InsertBolt.txt] [--robot R] [--scene S]
+//                    [--perturbation SPEC.yaml] --gains GRID [--trials N] [--seed S] --out DIR
+//                    [--tolerance PX] [--filter S] [--timeout S] [--no-plots]
 //
 // GRID (whitespace is not allowed):
 //   constant:<from>..<to>:<count>      count gains evenly from..to (count >= 1; 1: from)
@@ -15,20 +14,26 @@
 //                                      per unit of normalised image error)
 //
 // Each gain runs the same N trials (seeds S .. S+N-1, so the perturbations, the noise and
-// the start are the same for every gain): the scenario of apps/src/tune_vf_scenario.hpp
-// (perturbed robot and mount, calibration errors, one frame of latency, bolt pixel noise,
-// Find-like hole). Reported per gain: convergence rate (status aligned), iterations and
-// time to converge (mean over the converged trials), overshoot (how far the true tip went
-// past its goal along the initial error direction, % of the initial error; mean and max),
-// final image error in px (total and controllable) and the true final error in mm from
-// the hole axis and deg from its direction (mean, max), and the success rate (within
-// 0.3 mm and 0.5 deg). Recommended: the fastest mean convergence among the gains with the
-// best success rate (then convergence rate).
+// the start are the same for every gain): the eight agents on the simulation (runTask) run
+// the sheet's lines up to its first MoveVF, that MoveVF with the gain (and --tolerance,
+// --filter, --timeout when given; else the sheet's), so Find, MoveP, the camera rate and the
+// noise are the main job's (`linework run` of the same sheet, seed and perturbation gives
+// the same MoveVF). Reported per gain, from each run's report: convergence rate (MoveVF
+// aligned), iterations and time to converge (robot time; mean over the converged trials),
+// overshoot (how far the true tip went past its goal along the initial error direction, %
+// of the initial error: the truth observer's true_overshoot_pct; mean and max), final
+// image error in px (total and controllable) and the true final error in mm from the hole
+// axis and deg from its direction (mean, max), and the success rate: aligned with the true
+// tip within 1.0 mm of the hole axis and 0.5 deg of its direction (what MoveFC takes in
+// without a search: the 18 mm bore's clearance around the M16 bolt is 1 mm). Set-up
+// failures (Find, MoveP) are counted and named. Recommended: the highest success rate, then
+// the highest convergence rate, then the shortest mean time to converge; the line says so.
 //
 // Files in DIR: summary.json, summary.csv, curves.dat (t, error_px of every trial, one
 // block per gain and trial), error_vs_time.png (error against time for each gain, every
-// trial), summary.png (time to converge and final error per gain), and the gnuplot
-// scripts that drew them (gnuplot runs as a subprocess; --no-plots skips it).
+// trial), summary.png (time to converge and final error per gain), the gnuplot scripts
+// that drew them (gnuplot runs as a subprocess; --no-plots skips it), and runs/ (each
+// trial's sheet and run folder: report.json, movevf.dat).
 // Exit status: 0 done, 1 nothing converged, 2 bad input.
 #include <CLI/CLI.hpp>
 #include <cmath>
@@ -41,23 +46,29 @@
 #include <sstream>
 #include <tuple>
 
+#include <linework/servo/move_vf.hpp>
+#include <linework/sim_system/sim_hardware.hpp>
+#include <linework/system/run.hpp>
+#include <linework/system/scenario.hpp>
+
 #include "command_set.hpp"
 #include "data_paths.hpp"
-#include "tune_vf_scenario.hpp"
 
 namespace linework::apps {
 
 namespace {
 
 struct TuneVfArgs {
-  std::string robot_file, scene_file, spec_file, gains, out_dir;
+  std::string sheet, robot_file, scene_file, spec_file, gains, out_dir;
   int trials = 5;
   long long seed = 1;
-  double bolt_sigma_px = 0.1, hole_sigma_px = 0.01, tolerance_px = 0.02, filter_s = 0.2;
-  double timeout_s = 30.0;
-  double settle_error_px = servo::MoveVFRequest{}.settle_error_px;  ///< 0: no settle phase.
+  /// NaN: the sheet's.
+  double tolerance_px = NAN, filter_s = NAN, timeout_s = NAN;
   bool no_plots = false;
 };
+
+/// Success: aligned and truly within these of the hole axis (file comment).
+constexpr double kSuccessAxisMm = 1.0, kSuccessAngleDeg = 0.5;
 
 std::string gridHelp() {
   return "expected 'constant:<from>..<to>:<count>', 'constant:<v1>,<v2>,...' or "
@@ -179,85 +190,143 @@ void writeFile(const std::filesystem::path& path, const std::string& text) {
   if (!out) throw std::runtime_error(path.string() + ": cannot write");
 }
 
+std::string sheetNumber(double v) {
+  char b[40];
+  std::snprintf(b, sizeof b, "%.17g", v);
+  return b;
+}
+
+/// The MoveVF fields tune-vf sets in the sheet, in the sheet's units (tasks/COMMANDS.md).
+std::vector<std::pair<std::string, std::string>> moveVFFields(const servo::VfGain& g,
+                                                              const TuneVfArgs& a) {
+  std::vector<std::pair<std::string, std::string>> f = {
+      {"gain", g.law == servo::GainLaw::kConstant ? "Constant" : "Adaptive"},
+      {"lambda_0", sheetNumber(g.lambda_0)},
+      {"lambda_inf", sheetNumber(g.lambda_inf)},
+      {"lambda_slope_0", sheetNumber(g.lambda_slope_0)}};
+  if (std::isfinite(a.tolerance_px)) f.emplace_back("tolerance", sheetNumber(a.tolerance_px));
+  if (std::isfinite(a.filter_s)) f.emplace_back("filter", sheetNumber(a.filter_s * 1e3));
+  if (std::isfinite(a.timeout_s)) f.emplace_back("timeout", sheetNumber(std::round(a.timeout_s * 1e3)));
+  return f;
+}
+
+std::vector<std::pair<double, double>> readCurve(const std::filesystem::path& dat) {
+  std::vector<std::pair<double, double>> curve;
+  std::ifstream in(dat);
+  std::string line;
+  while (std::getline(in, line)) {
+    if (line.empty() || line[0] == '#') continue;
+    std::istringstream s(line);
+    double t = 0, e = 0;
+    if (s >> t >> e) curve.emplace_back(t, e);
+  }
+  return curve;
+}
+
+/// One trial of one gain: the scenario run, its MoveVF folded into `r`.
+void runTrial(const TuneVfArgs& a, const std::string& sheet, std::uint64_t seed,
+              const std::filesystem::path& dir, GainResult& r) {
+  system::RunOptions o;
+  o.sheet = sheet;
+  o.config.robot_file = a.robot_file;
+  o.config.scene_file = a.scene_file;
+  o.config.perturbation_file = a.spec_file == "none" ? std::string() : a.spec_file;
+  o.config.seed = seed;
+  o.config.out_dir = dir.string();
+  o.config.pictures = false;
+  o.hardware = sim_system::simHardwareFactory();
+  const system::RunOutcome out = system::runTask(o);
+  const tasks::TaskReport& report = out.trials.front().report;
+  ++r.trials;
+  const tasks::CommandRecord* vf = system::findRecord(report, "MoveVF");
+  if (!vf || (vf->status != tasks::CommandStatus::Succeeded &&
+              vf->status != tasks::CommandStatus::Failed)) {
+    ++r.setup_failed;
+    std::printf("  seed %llu: set-up failed: %s\n", static_cast<unsigned long long>(seed),
+                report.message.c_str());
+    return;
+  }
+  const auto num = [&](const char* key) { return system::resultNumber(*vf, key); };
+  r.curves.push_back(readCurve(dir / "movevf.dat"));
+  const double mm = num("true_axis_distance_mm"), deg = num("true_axis_angle_deg");
+  const bool aligned = vf->status == tasks::CommandStatus::Succeeded;
+  if (aligned) {
+    ++r.converged;
+    r.iterations += num("iterations");
+    r.time_s += num("t_end_s") - num("t_start_s");
+  }
+  if (aligned && mm < kSuccessAxisMm && deg < kSuccessAngleDeg) ++r.success;
+  r.overshoot_mean += num("true_overshoot_pct");
+  r.overshoot_max = std::max(r.overshoot_max, num("true_overshoot_pct"));
+  r.final_px += num("final_error_px");
+  r.final_ctrl_px += num("final_controllable_error_px");
+  r.final_mm_mean += mm;
+  r.final_mm_max = std::max(r.final_mm_max, mm);
+  r.final_deg_mean += deg;
+  r.final_deg_max = std::max(r.final_deg_max, deg);
+}
+
+void average(GainResult& r) {
+  const int ran = r.trials - r.setup_failed;
+  if (r.converged) {
+    r.iterations /= r.converged;
+    r.time_s /= r.converged;
+  }
+  if (ran) {
+    for (double* v :
+         {&r.overshoot_mean, &r.final_px, &r.final_ctrl_px, &r.final_mm_mean, &r.final_deg_mean})
+      *v /= ran;
+  }
+}
+
 int runTuneVf(const TuneVfArgs& a) {
   if (a.trials <= 0)
     throw std::invalid_argument("--trials must be >= 1, got " + std::to_string(a.trials));
   if (a.seed < 0) throw std::invalid_argument("--seed must be >= 0, got " + std::to_string(a.seed));
   const std::vector<servo::VfGain> gains = parseGrid(a.gains);
-  for (const auto& [v, name] : {std::pair{a.bolt_sigma_px, "--bolt-sigma"},
-                                {a.hole_sigma_px, "--hole-sigma"},
-                                {a.filter_s, "--filter"},
-                                {a.settle_error_px, "--settle-error"}})
-    if (!(std::isfinite(v) && v >= 0))
-      throw std::invalid_argument(std::string(name) + " must be finite and >= 0, got " +
-                                  std::to_string(v));
-  if (!(a.tolerance_px > 0))
+  if (!(std::isnan(a.filter_s) || (std::isfinite(a.filter_s) && a.filter_s >= 0)))
+    throw std::invalid_argument("--filter must be finite and >= 0, got " +
+                                std::to_string(a.filter_s));
+  if (!(std::isnan(a.tolerance_px) || a.tolerance_px > 0))
     throw std::invalid_argument("--tolerance must be > 0, got " + std::to_string(a.tolerance_px));
-  if (!(a.timeout_s > 0))
+  if (!(std::isnan(a.timeout_s) || a.timeout_s > 0))
     throw std::invalid_argument("--timeout must be > 0, got " + std::to_string(a.timeout_s));
   namespace fs = std::filesystem;
   std::error_code ec;
   fs::create_directories(a.out_dir, ec);
   if (ec || !fs::is_directory(a.out_dir))
     throw std::invalid_argument("--out: cannot create the folder '" + a.out_dir + "'");
-
-  vf::Scenario sc = vf::loadScenario(a.robot_file, a.scene_file, a.spec_file);
-  sc.bolt_sigma_px = a.bolt_sigma_px;
-  sc.hole_sigma_px = a.hole_sigma_px;
-  std::printf("tune-vf: %zu gains x %d trials (seeds %lld..%lld), perturbation %s\n", gains.size(),
-              a.trials, a.seed, a.seed + a.trials - 1, a.spec_file.c_str());
+  const tasks::CommandRegistry registry = tasks::CommandRegistry::withBuiltins();
+  // The sheets first, so that a bad sheet or value is refused before anything runs.
+  std::vector<fs::path> sheets;
+  for (std::size_t k = 0; k < gains.size(); ++k) {
+    const fs::path dir = fs::path(a.out_dir) / "runs" / ("gain_" + std::to_string(k));
+    fs::create_directories(dir);
+    sheets.push_back(dir / "TaskOrder_TuneVF.txt");
+    writeFile(sheets.back(), system::sheetUpTo(a.sheet, "MoveVF", moveVFFields(gains[k], a), registry));
+    system::SystemConfig c;
+    c.robot_file = a.robot_file;
+    c.scene_file = a.scene_file;
+    const tasks::CommandTable table = system::checkSheet(c, sheets.back().string());
+    if (!table.ok()) throw std::invalid_argument(table.diagnosticsText());
+  }
+  std::printf("tune-vf: %zu gains x %d trials (seeds %lld..%lld), %s up to its MoveVF, "
+              "perturbation %s\n",
+              gains.size(), a.trials, a.seed, a.seed + a.trials - 1, a.sheet.c_str(),
+              a.spec_file.c_str());
   std::vector<GainResult> results;
-  for (const servo::VfGain& g : gains) {
+  for (std::size_t k = 0; k < gains.size(); ++k) {
     GainResult r;
-    r.gain = g;
-    for (int i = 0; i < a.trials; ++i) {
-      servo::MoveVFRequest req;
-      req.gain = g;
-      req.filter_time_constant_s = a.filter_s;
-      req.tolerance_px = a.tolerance_px;
-      req.timeout_s = a.timeout_s;
-      req.settle_error_px = a.settle_error_px;
-      const vf::Trial t = vf::runTrial(sc, std::uint64_t(a.seed + i), req);
-      ++r.trials;
-      if (!t.setup_ok) {
-        ++r.setup_failed;
-        std::printf("  seed %lld: set-up failed: %s\n", a.seed + i, t.message.c_str());
-        continue;
-      }
-      std::vector<std::pair<double, double>> curve;
-      for (const auto& h : t.vf.history) curve.emplace_back(h.t_s, h.error_px);
-      r.curves.push_back(std::move(curve));
-      const double mm = t.axis_error_m * 1e3, deg = t.angle_rad * 180 / M_PI;
-      if (t.vf.ok()) {
-        ++r.converged;
-        r.iterations += t.vf.iterations;
-        r.time_s += t.vf.duration_s;
-      }
-      if (t.vf.ok() && mm < 0.3 && deg < 0.5) ++r.success;
-      r.overshoot_mean += 100 * t.overshoot;
-      r.overshoot_max = std::max(r.overshoot_max, 100 * t.overshoot);
-      r.final_px += t.vf.final_error_px;
-      r.final_ctrl_px += t.vf.final_controllable_error_px;
-      r.final_mm_mean += mm;
-      r.final_mm_max = std::max(r.final_mm_max, mm);
-      r.final_deg_mean += deg;
-      r.final_deg_max = std::max(r.final_deg_max, deg);
-    }
-    const int ran = r.trials - r.setup_failed;
-    if (r.converged) {
-      r.iterations /= r.converged;
-      r.time_s /= r.converged;
-    }
-    if (ran) {
-      for (double* v :
-           {&r.overshoot_mean, &r.final_px, &r.final_ctrl_px, &r.final_mm_mean, &r.final_deg_mean})
-        *v /= ran;
-    }
+    r.gain = gains[k];
+    for (int i = 0; i < a.trials; ++i)
+      runTrial(a, sheets[k].string(), std::uint64_t(a.seed + i),
+               sheets[k].parent_path() / ("seed_" + std::to_string(a.seed + i)), r);
+    average(r);
     std::printf(
         "  %-40s converged %3.0f%%  %5.1f it  %5.2f s  overshoot %5.1f%%  "
         "final %.3f px  %.3f mm (max %.3f)  %.3f deg  success %3.0f%%\n",
-        gainLabel(g).c_str(), 100 * r.rate(), r.iterations, r.time_s, r.overshoot_mean, r.final_px,
-        r.final_mm_mean, r.final_mm_max, r.final_deg_mean, 100 * r.successRate());
+        gainLabel(r.gain).c_str(), 100 * r.rate(), r.iterations, r.time_s, r.overshoot_mean,
+        r.final_px, r.final_mm_mean, r.final_mm_max, r.final_deg_mean, 100 * r.successRate());
     std::fflush(stdout);
     results.push_back(std::move(r));
   }
@@ -284,7 +353,8 @@ int runTuneVf(const TuneVfArgs& a) {
          "final_controllable_error_px,final_error_mm_mean,final_error_mm_max,"
          "final_angle_deg_mean,final_angle_deg_max,success_rate\n";
   json << "{\n  \"perturbation\": \"" << a.spec_file << "\",\n  \"seed\": " << a.seed
-       << ",\n  \"trials\": " << a.trials << ",\n  \"success\": \"within 0.3 mm of the hole axis "
+       << ",\n  \"trials\": " << a.trials << ",\n  \"sheet\": \"" << a.sheet
+       << "\",\n  \"success\": \"aligned, and the true tip within 1.0 mm of the hole axis "
        << "and 0.5 deg of its direction\",\n  \"gains\": [\n";
   for (size_t i = 0; i < results.size(); ++i) {
     const GainResult& r = results[i];
@@ -370,9 +440,11 @@ int runTuneVf(const TuneVfArgs& a) {
     return 1;
   }
   const GainResult& b = results[best];
-  std::printf("recommended: %s (success %.0f%%, converged %.0f%%, %.2f s, final %.3f mm)\n",
-              gainLabel(b.gain).c_str(), 100 * b.successRate(), 100 * b.rate(), b.time_s,
-              b.final_mm_mean);
+  std::printf(
+      "recommended: %s (success %.0f%%, converged %.0f%%, %.2f s, final %.3f mm): the highest "
+      "success rate, then convergence rate, then the shortest mean time to converge\n",
+      gainLabel(b.gain).c_str(), 100 * b.successRate(), 100 * b.rate(), b.time_s,
+      b.final_mm_mean);
   std::printf("wrote %s/summary.json, summary.csv, curves.dat%s\n", a.out_dir.c_str(),
               a.no_plots ? "" : ", error_vs_time.png, summary.png");
   return 0;
@@ -384,12 +456,16 @@ void addTuneVfCommand(CLI::App& app, CommandSet& commands) {
   auto args = std::make_shared<TuneVfArgs>();
   args->robot_file = dataFile("models/robots/lw6_boom/robot.yaml");
   args->scene_file = dataFile("models/scenes/pole_crossarm/environment.yaml");
-  args->spec_file = dataFile("sim/perturbations/movevf.yaml");
+  args->spec_file = dataFile("sim/perturbations/default.yaml");
+  args->sheet = dataFile("tasks/sheets/TaskOrder_InsertBolt.txt");
   CLI::App* cmd = app.add_subcommand(
-      "tune-vf", "Run MoveVF in simulation for a grid of gains and recommend one");
+      "tune-vf", "Run MoveVF in the InsertBolt scenario for a grid of gains and recommend one");
+  cmd->add_option("--sheet", args->sheet, "Task sheet whose lines up to its first MoveVF run")
+      ->capture_default_str();
   cmd->add_option("--robot", args->robot_file, "Robot DB")->capture_default_str();
   cmd->add_option("--scene", args->scene_file, "Environment DB")->capture_default_str();
-  cmd->add_option("--perturbation", args->spec_file, "Perturbation spec")->capture_default_str();
+  cmd->add_option("--perturbation", args->spec_file, "Perturbation spec ('none': the nominal truth)")
+      ->capture_default_str();
   cmd->add_option("--gains", args->gains,
                   "Gain grid: constant:<from>..<to>:<count> | constant:<v>,<v>,... | "
                   "adaptive:l0=<R>,linf=<R>,slope=<R>")
@@ -397,18 +473,10 @@ void addTuneVfCommand(CLI::App& app, CommandSet& commands) {
   cmd->add_option("--trials", args->trials, "Trials per gain")->capture_default_str();
   cmd->add_option("--seed", args->seed, "First seed")->capture_default_str();
   cmd->add_option("--out", args->out_dir, "Output folder")->required();
-  cmd->add_option("--bolt-sigma", args->bolt_sigma_px, "Bolt point pixel noise, px")
-      ->capture_default_str();
-  cmd->add_option("--hole-sigma", args->hole_sigma_px, "Hole centre pixel noise (Find), px")
-      ->capture_default_str();
-  cmd->add_option("--tolerance", args->tolerance_px, "Stop tolerance, px")->capture_default_str();
-  cmd->add_option("--filter", args->filter_s, "Feature low-pass time constant, s")
-      ->capture_default_str();
-  cmd->add_option("--timeout", args->timeout_s, "MoveVF timeout, s")->capture_default_str();
-  cmd->add_option("--settle-error", args->settle_error_px,
-                  "MoveVF settle phase: standard error of the averaged image error to reach, px "
-                  "(0: no settle phase)")
-      ->capture_default_str();
+  cmd->add_option("--tolerance", args->tolerance_px, "Stop tolerance, px (default: the sheet's)");
+  cmd->add_option("--filter", args->filter_s,
+                  "Feature low-pass time constant, s (default: the sheet's)");
+  cmd->add_option("--timeout", args->timeout_s, "MoveVF timeout, s (default: the sheet's)");
   cmd->add_flag("--no-plots", args->no_plots, "Do not run gnuplot");
   commands.add(cmd, [args]() { return runTuneVf(*args); });
 }

@@ -1,5 +1,6 @@
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <linework/models/number_text.hpp>
 
 namespace linework::models {
@@ -17,6 +18,12 @@ std::string fixedText(double v, int digits) {
   std::string s = buf;
   if (s.rfind("-0", 0) == 0 && s.find_first_not_of("-0.") == std::string::npos) s.erase(0, 1);
   return s;
+}
+
+double numberOrNaN(const std::string& text) {
+  char* end = nullptr;
+  const double d = std::strtod(text.c_str(), &end);
+  return !text.empty() && end && *end == '\0' ? d : std::nan("");
 }
 
 }  // namespace linework::models

@@ -60,6 +60,7 @@ struct SimHardware::Impl final : system::RecordingTruth {
     set.gripper = &gripper;
     set.stereo = &stereo;
     set.bolt_features = &bolt_features;
+    set.camera_period_s = 0.02;  // 50 Hz, the simulated pair's rate
     set.picker = &picker;
     set.renderer = &renderer;
   }

@@ -26,10 +26,7 @@ const std::string* valueOf(const tasks::CommandRecord& r, const std::string& key
 
 double number(const tasks::CommandRecord& r, const std::string& key) {
   const std::string* v = valueOf(r, key);
-  if (!v || v->empty()) return kNaN;
-  char* end = nullptr;
-  const double d = std::strtod(v->c_str(), &end);
-  return end && *end == '\0' ? d : kNaN;
+  return v ? models::numberOrNaN(*v) : kNaN;
 }
 
 /// "x,y,z" -> a vector; NaN entries when absent or malformed.
@@ -40,9 +37,7 @@ Eigen::Vector3d vector3(const tasks::CommandRecord& r, const std::string& key) {
   std::istringstream in(*v);
   std::string part;
   for (int i = 0; i < 3 && std::getline(in, part, ','); ++i) {
-    char* end = nullptr;
-    const double d = std::strtod(part.c_str(), &end);
-    if (end && *end == '\0' && !part.empty()) out[i] = d;
+    out[i] = models::numberOrNaN(part);
   }
   return out;
 }
@@ -139,9 +134,11 @@ void TruthObserver::scoreMoveVF(const tasks::CommandLine& line, const TruthSampl
   add(r, "true_axis_angle_deg",
       angleBetween(T_hole_tip.linear().col(2), Eigen::Vector3d::UnitZ()) / kDeg);
   add(r, "true_standoff_mm", -1e3 * p.z());
+  const double t_start = number(r, "t_start_s");
+  add(r, "true_overshoot_pct", overshoot(T_world_hole, line.number("approach"), t_start,
+                                         number(r, "t_end_s")));
   // MoveVF's input against a perfect Find at the start (file comment): the part of the
   // errors above that no servoing can remove.
-  const double t_start = number(r, "t_start_s");
   const Eigen::Vector3d input = vector3(r, "hole_input_left_m");
   const Eigen::Vector3d input_axis = vector3(r, "hole_input_axis_left");
   if (!std::isfinite(t_start) || !input.allFinite() || !input_axis.allFinite()) return;
@@ -157,6 +154,20 @@ void TruthObserver::scoreMoveVF(const tasks::CommandLine& line, const TruthSampl
   add(r, "true_input_depth_error_mm", 1e3 * d.dot(los));
   add(r, "true_input_axis_error_deg",
       angleBetween(input_axis, m.T_left_hole.linear().col(2)) / kDeg);
+}
+
+double TruthObserver::overshoot(const Eigen::Isometry3d& T_world_hole, double approach_m,
+                                double t_start_s, double t_end_s) const {
+  if (!std::isfinite(t_start_s) || !std::isfinite(t_end_s)) return kNaN;
+  const Eigen::Vector3d goal = T_world_hole * Eigen::Vector3d(0, 0, -approach_m);
+  const Eigen::Vector3d e0 = at(t_start_s).T_world_tip.translation() - goal;
+  if (!(e0.squaredNorm() > 0)) return 0.0;
+  double most_negative = 0.0;
+  for (const TruthSample& s : samples_)
+    if (s.t_s > t_start_s && s.t_s <= t_end_s + 1e-9)
+      most_negative =
+          std::min(most_negative, (s.T_world_tip.translation() - goal).dot(e0) / e0.squaredNorm());
+  return -100.0 * most_negative;
 }
 
 void TruthObserver::scoreMoveFC(const tasks::CommandLine& line, const TruthSample& end,

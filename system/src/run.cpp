@@ -9,6 +9,7 @@
 
 #include <linework/agents/agent.hpp>
 #include <linework/models/log.hpp>
+#include <linework/models/number_text.hpp>
 #include <linework/system/run.hpp>
 
 #include "pictures.hpp"
@@ -37,9 +38,7 @@ std::vector<std::string> hostedAgents() {
 }
 
 nlohmann::json valueJson(const std::string& v) {
-  char* end = nullptr;
-  const double d = std::strtod(v.c_str(), &end);
-  if (!v.empty() && end && *end == '\0' && std::isfinite(d)) return d;
+  if (const double d = models::numberOrNaN(v); std::isfinite(d)) return d;
   if (v == "true") return true;
   if (v == "false") return false;
   if (v == "nan") return nullptr;
@@ -87,13 +86,6 @@ nlohmann::json stats(std::vector<double> v) {
   return j;
 }
 
-// A key result's text as a number; NaN when it is not one (a word, a list, empty).
-double asNumber(const std::string& v) {
-  char* end = nullptr;
-  const double d = std::strtod(v.c_str(), &end);
-  return !v.empty() && end && *end == '\0' ? d : std::numeric_limits<double>::quiet_NaN();
-}
-
 // The figures of one run, "Command.key" -> value (numbers only, last command of a name).
 std::map<std::string, double> figures(const tasks::TaskReport& r) {
   std::map<std::string, double> f;
@@ -102,7 +94,7 @@ std::map<std::string, double> figures(const tasks::TaskReport& r) {
       continue;
     f[c.command + ".duration_s"] = c.duration_s;
     for (const auto& [k, v] : c.values)
-      if (const double d = asNumber(v); std::isfinite(d)) f[c.command + "." + k] = d;
+      if (const double d = models::numberOrNaN(v); std::isfinite(d)) f[c.command + "." + k] = d;
   }
   return f;
 }

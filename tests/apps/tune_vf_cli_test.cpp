@@ -70,6 +70,13 @@ TEST(TuneVfCli, BadInputIsRefusedWithExitStatus2) {
   r = runLinework("tune-vf --gains 'constant:1' --trials 0 --out " + out);
   EXPECT_EQ(r.status, 2);
   EXPECT_THAT(r.output, HasSubstr("linework: --trials must be >= 1, got 0\n"));
+  // A sheet without a MoveVF line has nothing to tune: refused before anything runs.
+  const fs::path sheet = fs::temp_directory_path() / "linework_tune_vf_cli_bad_TaskOrder_W.txt";
+  std::ofstream(sheet) << "Wait/1\n";
+  r = runLinework("tune-vf --gains 'constant:1' --sheet " + sheet.string() + " --out " + out);
+  EXPECT_EQ(r.status, 2);
+  EXPECT_THAT(r.output, HasSubstr("linework: " + sheet.string() + ": no MoveVF line\n"));
+  fs::remove(sheet);
   r = runLinework("tune-vf --gains 'constant:1..2:0' --out " + out);
   EXPECT_EQ(r.status, 2);
   EXPECT_THAT(r.output, HasSubstr("linework: --gains 'constant:1..2:0': the count of '1..2:0' "

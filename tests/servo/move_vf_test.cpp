@@ -9,7 +9,7 @@
 #include <cmath>
 #include <support/property.hpp>
 
-#include "../../apps/src/tune_vf_scenario.hpp"
+#include "support/movevf_rig.hpp"
 
 namespace {
 

@@ -161,7 +161,7 @@ class ArmControllerAgent final : public HostedAgent {
     if (!env_.rig) return CommandResult::failure("MoveVF: no stereo calibration");
     const std::string hole = line.word("target");
     servo::PoseStreamerOptions so;
-    so.period_s = 0.02;  // one camera frame
+    so.period_s = hw_.camera_period_s;  // one camera frame
     so.max_linear_mps = line.number("max_velocity");
     so.max_angular_radps = line.number("max_angular_velocity");
     servo::PoseStreamer streamer(dbs_.robot, *hw_.arm, tip_, so);
@@ -191,6 +191,7 @@ class ArmControllerAgent final : public HostedAgent {
     if (s.ok()) replaceHole(agent, hole, req.approach_m, r);
     addValue(r, "iterations", double(s.iterations), 0);
     addValue(r, "final_error_px", s.final_error_px, 3);
+    addValue(r, "final_controllable_error_px", s.final_controllable_error_px, 4);
     // MoveVF's hole input, for the truth observer's true_input_* figures.
     r.values.emplace_back("hole_input_left_m", vectorText(req.T_left_hole.translation()));
     r.values.emplace_back("hole_input_axis_left", vectorText(req.T_left_hole.linear().col(2)));

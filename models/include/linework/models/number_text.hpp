@@ -12,4 +12,8 @@ std::string exactText(double v);
 /// rounding ("-0.000") is written without its sign.
 std::string fixedText(double v, int digits = 3);
 
+/// The whole of `text` as a number (strtod's syntax); NaN when it is empty, not a number
+/// or has anything after the number.
+double numberOrNaN(const std::string& text);
+
 }  // namespace linework::models

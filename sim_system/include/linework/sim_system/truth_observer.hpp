@@ -14,6 +14,9 @@
 //                                  moved by the nominal T_tcp_tip), position and z axis
 //   MoveVF  true_axis_distance_mm, true_axis_angle_deg, true_standoff_mm   the true tip
 //                                  against the true hole axis at the end
+//           true_overshoot_pct     how far the true tip went past its goal (the true hole
+//                                  frame's (0, 0, -approach)) along the start's error e0:
+//                                  100 max(0, -min_k (e_k . e0) / |e0|^2)
 //           true_input_error_mm, true_input_depth_error_mm (+: farther along the line of
 //           sight), true_input_axis_error_deg   MoveVF's hole input (hole_input_left_m,
 //                                  hole_input_axis_left) against a perfect Find at the
@@ -64,6 +67,8 @@ class TruthObserver {
                   tasks::CommandRecord& r) const;
   void scoreMoveVF(const tasks::CommandLine& line, const TruthSample& end,
                    tasks::CommandRecord& r) const;
+  double overshoot(const Eigen::Isometry3d& T_world_hole, double approach_m, double t_start_s,
+                   double t_end_s) const;
   void scoreMoveFC(const tasks::CommandLine& line, const TruthSample& end,
                    tasks::CommandRecord& r) const;
   const sim::World& world_;

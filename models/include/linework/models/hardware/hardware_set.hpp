@@ -35,6 +35,8 @@ struct HardwareSet {
   StereoCamera* stereo = nullptr;
   /// The bolt's image points for MoveVF; nullptr when this hardware has none.
   ServoFeatureSource* bolt_features = nullptr;
+  /// The stereo camera's frame period (MoveVF runs one iteration per frame), s.
+  double camera_period_s = 0.02;
   ImagePointPicker* picker = nullptr;     ///< The operator's clicks (Manual Find).
   SceneRenderer* renderer = nullptr;      ///< The CG display's pictures.
   /// False for hardware whose arm and platform cannot move (a recording): the motion
