@@ -31,6 +31,8 @@
 // Run from the source tree: build/<dir>/bench/servo_move_fc_bench
 #include <benchmark/benchmark.h>
 
+#include "stats.hpp"
+
 #include <algorithm>
 #include <cstdio>
 #include <cmath>
@@ -197,14 +199,8 @@ void MoveFCInTheScenario(benchmark::State& state) {
       sensed.push_back(system::resultNumber(*fc, "peak_force_N"));
       duration.push_back(system::resultNumber(*fc, "t_end_s") - system::resultNumber(*fc, "t_start_s"));
     }
-    const auto mean = [](const std::vector<double>& v) {
-      return v.empty() ? NAN : std::accumulate(v.begin(), v.end(), 0.0) / v.size();
-    };
-    const auto pct = [](std::vector<double> v, double q) {
-      if (v.empty()) return double(NAN);
-      std::sort(v.begin(), v.end());
-      return v[std::min(v.size() - 1, size_t(q * (v.size() - 1) + 0.5))];
-    };
+    using linework::bench::mean;
+    const auto pct = linework::bench::quantile;
     std::printf(
         "MoveFC in the InsertBolt scenario, %d trials from seed 1: reached %d, inserted (task "
         "and truth) %d; true depth mean %.2f mm, min %.2f mm; true peak contact force mean %.1f "

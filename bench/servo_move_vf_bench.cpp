@@ -15,6 +15,8 @@
 // Run from the source tree.
 #include <benchmark/benchmark.h>
 
+#include "stats.hpp"
+
 #include <algorithm>
 #include <cstdio>
 #include <cstdlib>
@@ -131,14 +133,8 @@ void scenario(int n, std::uint64_t seed, const std::string& spec) {
       within += mm.back() < 1.0 && deg.back() < 0.5;
     }
   }
-  const auto mean = [](const std::vector<double>& v) {
-    return v.empty() ? NAN : std::accumulate(v.begin(), v.end(), 0.0) / v.size();
-  };
-  const auto pct = [](std::vector<double> v, double q) {
-    if (v.empty()) return double(NAN);
-    std::sort(v.begin(), v.end());
-    return v[std::min(v.size() - 1, size_t(q * (v.size() - 1) + 0.5))];
-  };
+  using linework::bench::mean;
+  const auto pct = linework::bench::quantile;
   std::printf(
       "MoveVF in the InsertBolt scenario, %d trials from seed %llu (%s; the main job's Find, "
       "MoveP, camera rate and MoveVF line):\n",

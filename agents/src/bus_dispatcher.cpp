@@ -57,6 +57,24 @@ tasks::CommandResult parseResult(const Message& message) {
   return r;
 }
 
+tasks::CommandResult commandResult(const RequestResult& r, const std::string& agent) {
+  switch (r.status) {
+    case RequestStatus::kOk:
+      return parseResult(r.result);
+    case RequestStatus::kCancelled:
+      return tasks::CommandResult::aborted(r.reason);
+    case RequestStatus::kNoAck:
+      return tasks::CommandResult::failure(r.reason + " (is the " + agent + " agent running?)");
+    case RequestStatus::kAgentLost:
+      return tasks::CommandResult::failure("lost agent " + agent + ": " + r.reason);
+    case RequestStatus::kRejected:
+    case RequestStatus::kTimeout:
+    case RequestStatus::kInvalid:
+      return tasks::CommandResult::failure(r.reason);
+  }
+  return tasks::CommandResult::failure(r.reason);
+}
+
 BusDispatcher::BusDispatcher(AgentLink& link, const HeartbeatMonitor* monitor)
     : BusDispatcher(link, monitor, Options{}) {}
 
@@ -73,22 +91,7 @@ tasks::CommandResult BusDispatcher::dispatch(const tasks::CommandLine& line,
   const Message command{link_.name(), line.command, lineFields(line)};
   const RequestResult r = link_.request(line.agent, command, timeout, monitor_,
                                         [&cancel] { return cancel.cancelled(); });
-  switch (r.status) {
-    case RequestStatus::kOk:
-      return parseResult(r.result);
-    case RequestStatus::kCancelled:
-      return tasks::CommandResult::aborted(r.reason);
-    case RequestStatus::kNoAck:
-      return tasks::CommandResult::failure(r.reason + " (is the " + line.agent +
-                                           " agent running?)");
-    case RequestStatus::kAgentLost:
-      return tasks::CommandResult::failure("lost agent " + line.agent + ": " + r.reason);
-    case RequestStatus::kRejected:
-    case RequestStatus::kTimeout:
-    case RequestStatus::kInvalid:
-      return tasks::CommandResult::failure(r.reason);
-  }
-  return tasks::CommandResult::failure(r.reason);
+  return commandResult(r, line.agent);
 }
 
 void serveCommands(Agent& agent, const tasks::CommandRegistry& registry,

@@ -23,20 +23,8 @@ tasks::CommandResult RelayDispatcher::dispatch(const tasks::CommandLine& line,
   const ParsedMessage parsed = parseMessage(self_ + "/" + line.text);
   const Message command{self_, line.command,
                         parsed.ok ? parsed.message.fields : std::vector<std::string>{}};
-  const RequestResult r = request(line.agent, command, std::chrono::seconds(900), &cancel, false);
-  switch (r.status) {
-    case RequestStatus::kOk:
-      return parseResult(r.result);
-    case RequestStatus::kCancelled:
-      return tasks::CommandResult::aborted(r.reason);
-    case RequestStatus::kNoAck:
-      return tasks::CommandResult::failure(r.reason + " (is the " + line.agent +
-                                           " agent running?)");
-    case RequestStatus::kAgentLost:
-      return tasks::CommandResult::failure("lost agent " + line.agent + ": " + r.reason);
-    default:
-      return tasks::CommandResult::failure(r.reason);
-  }
+  return commandResult(request(line.agent, command, std::chrono::seconds(900), &cancel, false),
+                       line.agent);
 }
 
 RequestResult RelayDispatcher::request(const std::string& to, const Message& message,

@@ -9,6 +9,7 @@
 #include <vector>
 
 #include <linework/models/number_text.hpp>
+#include <linework/tasks/registry.hpp>
 
 namespace linework::system::detail {
 
@@ -65,6 +66,17 @@ inline Eigen::Isometry3d readPose(const std::vector<std::string>& fields, std::s
   Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
   T.matrix() = M;
   return T;
+}
+
+/// A key result with `digits` decimals.
+inline void addValue(tasks::CommandResult& r, const std::string& key, double value,
+                     int digits = 3) {
+  r.values.emplace_back(key, fixed(value, digits));
+}
+
+/// "x,y,z" at full precision (a key result).
+inline std::string vectorText(const Eigen::Vector3d& v) {
+  return exact(v.x()) + "," + exact(v.y()) + "," + exact(v.z());
 }
 
 inline double angleBetween(const Eigen::Vector3d& a, const Eigen::Vector3d& b) {

@@ -29,15 +29,6 @@ using agents::Envelope;
 using agents::Message;
 using tasks::CommandResult;
 
-constexpr double kDeg = std::numbers::pi / 180.0;
-
-void addValue(CommandResult& r, const std::string& key, double value, int digits = 3) {
-  r.values.emplace_back(key, detail::fixed(value, digits));
-}
-
-std::string vectorText(const Eigen::Vector3d& v) {
-  return detail::exact(v.x()) + "," + detail::exact(v.y()) + "," + detail::exact(v.z());
-}
 
 class ArmControllerAgent final : public HostedAgent {
  public:
@@ -101,8 +92,8 @@ class ArmControllerAgent final : public HostedAgent {
   }
 
   void addTimes(CommandResult& r, double t_start_s) const {
-    addValue(r, "t_start_s", t_start_s, 4);
-    addValue(r, "t_end_s", hw_.clock->now_s(), 4);
+    detail::addValue(r, "t_start_s", t_start_s, 4);
+    detail::addValue(r, "t_end_s", hw_.clock->now_s(), 4);
   }
 
   CommandResult controlMoveP(agents::Agent& agent, const Envelope& e) {
@@ -126,8 +117,8 @@ class ArmControllerAgent final : public HostedAgent {
     r.status = s.status == servo::MovePStatus::kDone ? tasks::CommandStatus::Succeeded
                                                      : tasks::CommandStatus::Failed;
     r.message = detail::oneLine(s.report());
-    addValue(r, "path_length_mm", 1e3 * s.path_length_m, 2);
-    addValue(r, "model_final_error_mm", 1e3 * s.tracking.final_position_error_m, 4);
+    detail::addValue(r, "path_length_mm", 1e3 * s.path_length_m, 2);
+    detail::addValue(r, "model_final_error_mm", 1e3 * s.tracking.final_position_error_m, 4);
     addTimes(r, t0);
     return r;
   }
@@ -189,12 +180,12 @@ class ArmControllerAgent final : public HostedAgent {
         detail::oneLine("MoveVF " + std::string(servo::toString(s.status)) + ": " + s.report());
     r.values.emplace_back("feature_source", features->sourceName());
     if (s.ok()) replaceHole(agent, hole, req.approach_m, r);
-    addValue(r, "iterations", double(s.iterations), 0);
-    addValue(r, "final_error_px", s.final_error_px, 3);
-    addValue(r, "final_controllable_error_px", s.final_controllable_error_px, 4);
+    detail::addValue(r, "iterations", double(s.iterations), 0);
+    detail::addValue(r, "final_error_px", s.final_error_px, 3);
+    detail::addValue(r, "final_controllable_error_px", s.final_controllable_error_px, 4);
     // MoveVF's hole input, for the truth observer's true_input_* figures.
-    r.values.emplace_back("hole_input_left_m", vectorText(req.T_left_hole.translation()));
-    r.values.emplace_back("hole_input_axis_left", vectorText(req.T_left_hole.linear().col(2)));
+    r.values.emplace_back("hole_input_left_m", detail::vectorText(req.T_left_hole.translation()));
+    r.values.emplace_back("hole_input_axis_left", detail::vectorText(req.T_left_hole.linear().col(2)));
     addTimes(r, t0);
     if (!env_.config.out_dir.empty()) {
       std::vector<std::vector<double>> rows;
@@ -221,7 +212,7 @@ class ArmControllerAgent final : public HostedAgent {
     const Eigen::Vector3d before = dbs_.env.worldPose(hole).translation();
     const std::vector<std::string> fields = encode(u);
     dbs_.applyEnvironmentUpdate(decodeEnvironmentUpdate(fields, dbs_.context, kName));
-    addValue(r, "hole_update_mm", 1e3 * (dbs_.env.worldPose(hole).translation() - before).norm(), 2);
+    detail::addValue(r, "hole_update_mm", 1e3 * (dbs_.env.worldPose(hole).translation() - before).norm(), 2);
     agents::notify(agent, dbAgents(), "UpdateEnvironmentDB", fields);
   }
 
@@ -264,8 +255,8 @@ class ArmControllerAgent final : public HostedAgent {
     r.status = s.ok() ? tasks::CommandStatus::Succeeded : tasks::CommandStatus::Failed;
     r.message =
         detail::oneLine("MoveFC " + std::string(servo::toString(s.status)) + ": " + s.report());
-    addValue(r, "model_depth_mm", 1e3 * s.depth_m, 3);
-    addValue(r, "peak_force_N", s.peak_force_N, 3);
+    detail::addValue(r, "model_depth_mm", 1e3 * s.depth_m, 3);
+    detail::addValue(r, "peak_force_N", s.peak_force_N, 3);
     r.values.emplace_back("searched", s.searched ? "true" : "false");
     addTimes(r, t0);
     if (!env_.config.out_dir.empty()) {

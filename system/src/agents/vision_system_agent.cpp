@@ -31,15 +31,6 @@ namespace {
 using agents::Message;
 using tasks::CommandResult;
 
-constexpr double kDeg = 3.14159265358979323846 / 180.0;
-
-void addValue(CommandResult& r, const std::string& key, double value, int digits = 3) {
-  r.values.emplace_back(key, detail::fixed(value, digits));
-}
-
-std::string vectorText(const Eigen::Vector3d& v) {
-  return detail::exact(v.x()) + "," + detail::exact(v.y()) + "," + detail::exact(v.z());
-}
 
 /// The tracker models (.cao) of the objects that own holes, written once into a folder of
 /// this agent's, removed with it.
@@ -150,13 +141,13 @@ class VisionSystemAgent final : public HostedAgent {
         result.summary.report() + "; " + (object_report.empty() ? "" : object_report + "; ") + what));
     const Eigen::Vector3d sd = result.centre_world.covariance_m2.diagonal().cwiseSqrt();
     r.values.emplace_back("mode", mode);
-    addValue(r, "sigma_mm", 1e3 * sd.norm(), 3);
-    addValue(r, "db_correction_mm", 1e3 * (result.centre_world.p_m - db_before).norm(), 2);
-    addValue(r, "residual_px", result.centre_world.residual_px, 3);
+    detail::addValue(r, "sigma_mm", 1e3 * sd.norm(), 3);
+    detail::addValue(r, "db_correction_mm", 1e3 * (result.centre_world.p_m - db_before).norm(), 2);
+    detail::addValue(r, "residual_px", result.centre_world.residual_px, 3);
     r.values.emplace_back("left_px", detail::fixed(result.summary.left.measured_px.x(), 2) + "," +
                                          detail::fixed(result.summary.left.measured_px.y(), 2));
-    r.values.emplace_back("centre_world_m", vectorText(result.centre_world.p_m));
-    r.values.emplace_back("axis_world", vectorText(result.hole_world.T_frame_obj.linear().col(2)));
+    r.values.emplace_back("centre_world_m", detail::vectorText(result.centre_world.p_m));
+    r.values.emplace_back("axis_world", detail::vectorText(result.hole_world.T_frame_obj.linear().col(2)));
     return r;
   }
 

@@ -33,6 +33,9 @@ Message formatResult(const std::string& agent, const std::string& command,
                      const tasks::CommandResult& result);
 /// Reads a result message; a malformed one becomes a failure saying so.
 tasks::CommandResult parseResult(const Message& message);
+/// A request's outcome as the command's result (the file comment's mapping): the result
+/// message parsed, or a failure or abort with the reason, naming `agent`.
+tasks::CommandResult commandResult(const RequestResult& result, const std::string& agent);
 
 class BusDispatcher : public tasks::CommandDispatcher {
  public:
