@@ -22,8 +22,8 @@ using ::testing::HasSubstr;
 
 namespace {
 
-// TCP poses in the hole frame (cm): 11.5 cm before the entry puts the tip 5.5 cm before it
-// (the TCP is 60 mm behind the tip); 16.5 cm is 5 cm further back.
+// TCP poses in the hole frame (cm): 11.5 cm before the entry puts the tip 5 cm before it
+// (the TCP is 65 mm behind the tip); 16.5 cm is 5 cm further back.
 const char* kBackAndIn =
     "Find/Hole/Hole_RoadSide_CrossArm/Manual\n"
     "MoveP/RobotArm/Hole_RoadSide_CrossArm/5/10/100/Position/1/0/0/0/0/1/0/0/0/0/1/-11.5/0/0/0/1/"

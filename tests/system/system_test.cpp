@@ -121,6 +121,35 @@ TEST(SystemRun, FindThenMovePUnderTheDefaultPerturbations) {
             std::string::npos);
 }
 
+// In simulation too (default perturbations, seed 1): Find, MoveP, MoveVF, MoveP 5 cm back
+// along the hole axis, MoveP in again. MoveVF re-places the hole (hole_update_mm:
+// millimetres, the mount error that Find's world pose carries) on the model tip's axis, 2 cm
+// ahead of the tip, so in that frame the TCP (65 mm behind the tip) is at -8.5 cm: planned
+// in the re-placed frame, each MoveP is a straight 50 mm (the path is the model's; 0.05 mm
+// for the arm settling to 2e-6 rad per joint over the 1.5 m arm). A MotionPlanner that had
+// kept Find's hole would plan moves that differ from 50 mm by up to the hole's update.
+TEST(SystemRun, MovePBackAndInAgainAfterMoveVF) {
+  const auto dir = testTempDir();
+  ls::RunOptions o = options(
+      dir,
+      "Find/Hole/Hole_RoadSide_CrossArm/Auto\n"
+      "MoveP/RobotArm/Hole_RoadSide_CrossArm/5/10/100/Position/1/0/0/0/0/1/0/0/0/0/1/-11.5/0/0/0/"
+      "1/FALSE\n"
+      "MoveVF/RobotArm/Hole_RoadSide_CrossArm/Constant/1.0/0/0/200/0.02/5/2/30000/2/10\n"
+      "MoveP/RobotArm/Hole_RoadSide_CrossArm/5/10/100/Position/1/0/0/0/0/1/0/0/0/0/1/-13.5/0/0/0/"
+      "1/FALSE\n"
+      "MoveP/RobotArm/Hole_RoadSide_CrossArm/5/10/100/Position/1/0/0/0/0/1/0/0/0/0/1/-8.5/0/0/0/1/"
+      "FALSE\n",
+      "BackAndIn", "sim/perturbations/default.yaml");
+  o.config.pictures = false;
+  const ls::RunOutcome out = ls::runTask(o);
+  const lt::TaskReport& r = out.trials.at(0).report;
+  ASSERT_EQ(r.status, lt::TaskStatus::Succeeded) << r.summary();
+  EXPECT_GT(value(r.records[2], "hole_update_mm"), 1.0);
+  EXPECT_NEAR(value(r.records[3], "path_length_mm"), 50.0, 0.05);
+  EXPECT_NEAR(value(r.records[4], "path_length_mm"), 50.0, 0.05);
+}
+
 // A line that fails when it runs stops the task there, named by file:line; the rest is skipped.
 // Slewing the boom by 90 degrees swings the arm base 1.5 m sideways, so the hole (reachable
 // from the parked boom, which is what the sheet check sees) is out of the arm's reach.
