@@ -31,18 +31,19 @@
 // Run from the source tree: build/<dir>/bench/servo_move_fc_bench
 #include <benchmark/benchmark.h>
 
-#include "stats.hpp"
-
 #include <algorithm>
-#include <cstdio>
 #include <cmath>
+#include <cstdio>
 #include <filesystem>
-#include <linework/sim_system/sim_hardware.hpp>
-#include <linework/system/run.hpp>
-#include <linework/system/scenario.hpp>
 #include <numeric>
 #include <servo/move_fc_trial.hpp>
 #include <support/property.hpp>
+
+#include <linework/sim_system/sim_hardware.hpp>
+#include <linework/system/run.hpp>
+#include <linework/system/scenario.hpp>
+
+#include "stats.hpp"
 
 namespace {
 
@@ -197,7 +198,8 @@ void MoveFCInTheScenario(benchmark::State& state) {
       depth.push_back(system::resultNumber(*fc, "true_depth_mm"));
       peak.push_back(system::resultNumber(*fc, "true_peak_contact_force_N"));
       sensed.push_back(system::resultNumber(*fc, "peak_force_N"));
-      duration.push_back(system::resultNumber(*fc, "t_end_s") - system::resultNumber(*fc, "t_start_s"));
+      duration.push_back(system::resultNumber(*fc, "t_end_s") -
+                         system::resultNumber(*fc, "t_start_s"));
     }
     using linework::bench::mean;
     const auto pct = linework::bench::quantile;

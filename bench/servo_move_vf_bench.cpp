@@ -15,8 +15,6 @@
 // Run from the source tree.
 #include <benchmark/benchmark.h>
 
-#include "stats.hpp"
-
 #include <algorithm>
 #include <cstdio>
 #include <cstdlib>
@@ -33,6 +31,8 @@
 #include <linework/sim_system/sim_hardware.hpp>
 #include <linework/system/run.hpp>
 #include <linework/system/scenario.hpp>
+
+#include "stats.hpp"
 
 namespace {
 
@@ -61,10 +61,12 @@ void BM_MoveVFIteration(benchmark::State& state) {
   const models::RobotModel robot = models::loadRobot("models/robots/lw6_boom/robot.yaml");
   const models::Environment scene =
       models::Environment::load("models/scenes/pole_crossarm/environment.yaml");
-  const models::StereoRig rig = calibration::readStereoCalibration(robot.stereo->calibration_path).rig;
+  const models::StereoRig rig =
+      calibration::readStereoCalibration(robot.stereo->calibration_path).rig;
   sim::World world = sim::World::build(robot, scene);
   const sim::SimStereoCameraSetup setup{rig, rig};
-  const sim::HoleMeasurement hole = sim::measureHoleForServo(world, setup, "Hole_RoadSide_CrossArm");
+  const sim::HoleMeasurement hole =
+      sim::measureHoleForServo(world, setup, "Hole_RoadSide_CrossArm");
   sim::SimBoltFeatures bolt(world, setup);
   vision::BoltImagePoints p;
   bolt.truePixels(p);

@@ -56,8 +56,9 @@ int runRun(const RunArgs& a) {
   o.hardware = system::hardwareFactory(a.hardware, sim_system::simHardwareFactory());
   const bool replay = a.hardware != "sim";
   if (replay && (a.trials > 0 || !a.record_dir.empty()))
-    throw std::invalid_argument("--hardware " + a.hardware +
-                                ": a replay is one run of its recording (no --trials, no --record)");
+    throw std::invalid_argument(
+        "--hardware " + a.hardware +
+        ": a replay is one run of its recording (no --trials, no --record)");
   system::checkRecordDir(o.record_dir, o.trials);  // exit 2 before anything runs
   const tasks::CommandTable table = system::checkSheet(o.config, o.sheet);
   if (!table.ok()) {
@@ -72,8 +73,8 @@ int runRun(const RunArgs& a) {
   } else {
     std::cout << "in simulation, perturbation "
               << (o.config.perturbation_file.empty() ? "none" : o.config.perturbation_file)
-              << ", seed " << a.seed << (a.trials ? ", " + std::to_string(a.trials) + " trials" : "")
-              << "\n";
+              << ", seed " << a.seed
+              << (a.trials ? ", " + std::to_string(a.trials) + " trials" : "") << "\n";
   }
   const system::RunOutcome r = system::runTask(o, &std::cout);
   if (a.trials) {
@@ -102,8 +103,9 @@ void addRunCommand(CLI::App& app, CommandSet& commands) {
   auto args = std::make_shared<RunArgs>();
   args->perturb = dataFile("sim/perturbations/default.yaml");
   CLI::App* run = app.add_subcommand(
-      "run", "Run a task sheet with the eight agents, in simulation or on a recording (report, "
-             "pictures, plots)");
+      "run",
+      "Run a task sheet with the eight agents, in simulation or on a recording (report, "
+      "pictures, plots)");
   run->add_option("sheet", args->sheet, "Task sheet TaskOrder_<Task>.txt")->required();
   addRobotAndScene(run, args->robot_file, args->scene_file);
   run->add_option("--out", args->out_dir, "Output folder (report.json, pictures)")->required();

@@ -46,6 +46,7 @@
 #include <sstream>
 #include <tuple>
 
+#include <linework/models/number_text.hpp>
 #include <linework/servo/move_vf.hpp>
 #include <linework/sim_system/sim_hardware.hpp>
 #include <linework/system/run.hpp>
@@ -190,23 +191,18 @@ void writeFile(const std::filesystem::path& path, const std::string& text) {
   if (!out) throw std::runtime_error(path.string() + ": cannot write");
 }
 
-std::string sheetNumber(double v) {
-  char b[40];
-  std::snprintf(b, sizeof b, "%.17g", v);
-  return b;
-}
-
 /// The MoveVF fields tune-vf sets in the sheet, in the sheet's units (tasks/COMMANDS.md).
 std::vector<std::pair<std::string, std::string>> moveVFFields(const servo::VfGain& g,
                                                               const TuneVfArgs& a) {
   std::vector<std::pair<std::string, std::string>> f = {
       {"gain", g.law == servo::GainLaw::kConstant ? "Constant" : "Adaptive"},
-      {"lambda_0", sheetNumber(g.lambda_0)},
-      {"lambda_inf", sheetNumber(g.lambda_inf)},
-      {"lambda_slope_0", sheetNumber(g.lambda_slope_0)}};
-  if (std::isfinite(a.tolerance_px)) f.emplace_back("tolerance", sheetNumber(a.tolerance_px));
-  if (std::isfinite(a.filter_s)) f.emplace_back("filter", sheetNumber(a.filter_s * 1e3));
-  if (std::isfinite(a.timeout_s)) f.emplace_back("timeout", sheetNumber(std::round(a.timeout_s * 1e3)));
+      {"lambda_0", models::exactText(g.lambda_0)},
+      {"lambda_inf", models::exactText(g.lambda_inf)},
+      {"lambda_slope_0", models::exactText(g.lambda_slope_0)}};
+  if (std::isfinite(a.tolerance_px)) f.emplace_back("tolerance", models::exactText(a.tolerance_px));
+  if (std::isfinite(a.filter_s)) f.emplace_back("filter", models::exactText(a.filter_s * 1e3));
+  if (std::isfinite(a.timeout_s))
+    f.emplace_back("timeout", models::exactText(std::round(a.timeout_s * 1e3)));
   return f;
 }
 
@@ -303,17 +299,18 @@ int runTuneVf(const TuneVfArgs& a) {
     const fs::path dir = fs::path(a.out_dir) / "runs" / ("gain_" + std::to_string(k));
     fs::create_directories(dir);
     sheets.push_back(dir / "TaskOrder_TuneVF.txt");
-    writeFile(sheets.back(), system::sheetUpTo(a.sheet, "MoveVF", moveVFFields(gains[k], a), registry));
+    writeFile(sheets.back(),
+              system::sheetUpTo(a.sheet, "MoveVF", moveVFFields(gains[k], a), registry));
     system::SystemConfig c;
     c.robot_file = a.robot_file;
     c.scene_file = a.scene_file;
     const tasks::CommandTable table = system::checkSheet(c, sheets.back().string());
     if (!table.ok()) throw std::invalid_argument(table.diagnosticsText());
   }
-  std::printf("tune-vf: %zu gains x %d trials (seeds %lld..%lld), %s up to its MoveVF, "
-              "perturbation %s\n",
-              gains.size(), a.trials, a.seed, a.seed + a.trials - 1, a.sheet.c_str(),
-              a.spec_file.c_str());
+  std::printf(
+      "tune-vf: %zu gains x %d trials (seeds %lld..%lld), %s up to its MoveVF, "
+      "perturbation %s\n",
+      gains.size(), a.trials, a.seed, a.seed + a.trials - 1, a.sheet.c_str(), a.spec_file.c_str());
   std::vector<GainResult> results;
   for (std::size_t k = 0; k < gains.size(); ++k) {
     GainResult r;
@@ -443,8 +440,7 @@ int runTuneVf(const TuneVfArgs& a) {
   std::printf(
       "recommended: %s (success %.0f%%, converged %.0f%%, %.2f s, final %.3f mm): the highest "
       "success rate, then convergence rate, then the shortest mean time to converge\n",
-      gainLabel(b.gain).c_str(), 100 * b.successRate(), 100 * b.rate(), b.time_s,
-      b.final_mm_mean);
+      gainLabel(b.gain).c_str(), 100 * b.successRate(), 100 * b.rate(), b.time_s, b.final_mm_mean);
   std::printf("wrote %s/summary.json, summary.csv, curves.dat%s\n", a.out_dir.c_str(),
               a.no_plots ? "" : ", error_vs_time.png, summary.png");
   return 0;
@@ -464,7 +460,8 @@ void addTuneVfCommand(CLI::App& app, CommandSet& commands) {
       ->capture_default_str();
   cmd->add_option("--robot", args->robot_file, "Robot DB")->capture_default_str();
   cmd->add_option("--scene", args->scene_file, "Environment DB")->capture_default_str();
-  cmd->add_option("--perturbation", args->spec_file, "Perturbation spec ('none': the nominal truth)")
+  cmd->add_option("--perturbation", args->spec_file,
+                  "Perturbation spec ('none': the nominal truth)")
       ->capture_default_str();
   cmd->add_option("--gains", args->gains,
                   "Gain grid: constant:<from>..<to>:<count> | constant:<v>,<v>,... | "

@@ -1,6 +1,7 @@
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
+
 #include <linework/models/number_text.hpp>
 
 namespace linework::models {

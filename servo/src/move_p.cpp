@@ -261,19 +261,20 @@ MovePPlan MoveP::planPlanned(const Eigen::Isometry3d& T_base_start_planned,
   plan.T_base_start = kinematics_.fk(q_start, frame);
   plan.T_base_goal = T_base_goal;
   const double dp = (plan.T_base_start.translation() - T_base_start_planned.translation()).norm();
-  const double dr = Eigen::AngleAxisd(plan.T_base_start.linear().transpose() *
-                                      T_base_start_planned.linear())
-                        .angle();
+  const double dr =
+      Eigen::AngleAxisd(plan.T_base_start.linear().transpose() * T_base_start_planned.linear())
+          .angle();
   // The angle tolerance is the position one over a 1 m lever.
   if (dp > start_tolerance_m || dr > start_tolerance_m) {
     char b[160];
-    std::snprintf(b, sizeof b, "the move was planned from %.4f mm, %.4f deg away from where the arm is",
+    std::snprintf(b, sizeof b,
+                  "the move was planned from %.4f mm, %.4f deg away from where the arm is",
                   dp * 1e3, dr * kRadToDeg);
     return refuse(std::string(b) + ": the planner's Robot DB is out of step");
   }
-  return planPath(std::move(plan), frame, motion, control_period_s, q_start, controller,
-                  "planned target of " + frame + " (in the arm base: " +
-                      describePose(plan.T_base_goal) + ")");
+  return planPath(
+      std::move(plan), frame, motion, control_period_s, q_start, controller,
+      "planned target of " + frame + " (in the arm base: " + describePose(plan.T_base_goal) + ")");
 }
 
 MovePSummary MoveP::execute(const MovePPlan& plan, ArmController& controller,

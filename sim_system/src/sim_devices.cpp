@@ -26,7 +26,10 @@ SimWorld::SimWorld(const models::RobotModel& robot, const models::Environment& e
       camera_setup(sim::simCameraSetup(nominal_rig, perturbation, nominal_robot.stereo->frame)) {}
 
 SimClock::SimClock(SimWorld& w, TruthObserver& observer, bool realtime)
-    : w_(w), observer_(observer), realtime_(realtime), wall_start_(std::chrono::steady_clock::now()) {
+    : w_(w),
+      observer_(observer),
+      realtime_(realtime),
+      wall_start_(std::chrono::steady_clock::now()) {
   std::lock_guard<std::mutex> lock(w_.mutex);
   sim_start_s_ = w_.world.time_s();
 }
@@ -94,6 +97,7 @@ std::string LockedForceTorque::lastError() const {
 }
 
 models::DeviceStatus SimGripper::command(models::GripperCommand command) {
+  std::lock_guard<std::mutex> lock(w_.mutex);
   closed_ = command == models::GripperCommand::kClose;
   return models::DeviceStatus::kOk;
 }
@@ -126,8 +130,8 @@ models::DeviceStatus LockedStereoCamera::grab(models::StereoFrame& frame) {
       renderer_ = std::make_unique<sim::Renderer>(w_.world, ro);
       sim::SimStereoCameraOptions base;
       base.seed = w_.perturbation.seed;
-      camera_ = std::make_unique<sim::SimStereoCamera>(w_.world, *renderer_, w_.camera_setup,
-                                                       sim::simCameraOptions(w_.perturbation, base));
+      camera_ = std::make_unique<sim::SimStereoCamera>(
+          w_.world, *renderer_, w_.camera_setup, sim::simCameraOptions(w_.perturbation, base));
     }
   } catch (const std::exception& e) {
     last_error_ = std::string("the simulated stereo camera cannot start: ") + e.what();

@@ -140,8 +140,8 @@ class SimSceneRenderer final : public models::SceneRenderer {
  public:
   explicit SimSceneRenderer(SimWorld& w) : w_(w) {}
   models::DeviceStatus render(const models::RobotModel& robot,
-                              const models::Environment& environment,
-                              const models::SceneView& view, models::Image& rgb) override;
+                              const models::Environment& environment, const models::SceneView& view,
+                              models::Image& rgb) override;
   std::string lastError() const override { return last_error_; }
 
  private:

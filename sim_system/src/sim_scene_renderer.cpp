@@ -16,9 +16,9 @@ models::DeviceStatus SimSceneRenderer::render(const models::RobotModel& robot,
     ro.max_width_px = std::max(view.width_px, 64);
     ro.max_height_px = std::max(view.height_px, 64);
     sim::Renderer renderer(believed, ro);
-    const sim::RenderStatus st = renderer.renderView(believed, view.eye_world_m,
-                                                     view.look_at_world_m, view.width_px,
-                                                     view.height_px, view.fovy_deg, rgb);
+    const sim::RenderStatus st =
+        renderer.renderView(believed, view.eye_world_m, view.look_at_world_m, view.width_px,
+                            view.height_px, view.fovy_deg, rgb);
     if (st != sim::RenderStatus::kOk) {
       last_error_ = "render failed: " + renderer.lastError();
       return st == sim::RenderStatus::kInvalidInput ? models::DeviceStatus::kInvalidInput

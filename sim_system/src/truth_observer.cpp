@@ -135,8 +135,8 @@ void TruthObserver::scoreMoveVF(const tasks::CommandLine& line, const TruthSampl
       angleBetween(T_hole_tip.linear().col(2), Eigen::Vector3d::UnitZ()) / kDeg);
   add(r, "true_standoff_mm", -1e3 * p.z());
   const double t_start = number(r, "t_start_s");
-  add(r, "true_overshoot_pct", overshoot(T_world_hole, line.number("approach"), t_start,
-                                         number(r, "t_end_s")));
+  add(r, "true_overshoot_pct",
+      overshoot(T_world_hole, line.number("approach"), t_start, number(r, "t_end_s")));
   // MoveVF's input against a perfect Find at the start (file comment): the part of the
   // errors above that no servoing can remove.
   const Eigen::Vector3d input = vector3(r, "hole_input_left_m");

@@ -139,8 +139,17 @@ struct AgentHost::Impl {
   std::map<std::string, std::pair<std::uint64_t, std::uint64_t>> counts;
 
   AgentEnv env() {
-    AgentEnv e{config, context, endpoints, registry, robot, environment, rig ? &*rig : nullptr,
-               hardware ? &hardware->devices() : nullptr, recorder.get(), stop, {}};
+    AgentEnv e{config,
+               context,
+               endpoints,
+               registry,
+               robot,
+               environment,
+               rig ? &*rig : nullptr,
+               hardware ? &hardware->devices() : nullptr,
+               recorder.get(),
+               stop,
+               {}};
     e.count = [this](const agents::Agent& a) {
       std::lock_guard<std::mutex> lock(counts_mutex);
       counts[a.name()] = {a.handled(), a.rejected()};
@@ -203,8 +212,8 @@ AgentHost::AgentHost(const SystemConfig& config, const std::vector<std::string>&
       throw std::invalid_argument(why);
     if (!config.out_dir.empty()) std::filesystem::create_directories(config.out_dir);
     if (!config.record.dir.empty())
-      im.recorder = std::make_unique<RunRecorder>(config.record, im.robot,
-                                                  im.hardware->recordingTruth());
+      im.recorder =
+          std::make_unique<RunRecorder>(config.record, im.robot, im.hardware->recordingTruth());
   }
   if (host_broker) {
     agents::Broker::Options bo;

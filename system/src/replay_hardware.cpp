@@ -32,7 +32,8 @@ HardwareFactory hardwareFactory(const std::string& spec, const HardwareFactory& 
           "hardware sim: this Linework was built without the simulation (LINEWORK_WITH_SIM=OFF)");
     return sim;
   }
-  if (spec.rfind("replay:", 0) == 0 && spec.size() > 7) return replayHardwareFactory(spec.substr(7));
+  if (spec.rfind("replay:", 0) == 0 && spec.size() > 7)
+    return replayHardwareFactory(spec.substr(7));
   throw std::invalid_argument("hardware '" + spec + "': expected sim or replay:DIR");
 }
 

@@ -99,7 +99,6 @@ std::map<std::string, double> figures(const tasks::TaskReport& r) {
   return f;
 }
 
-
 }  // namespace
 
 void checkRecordDir(const std::string& dir, int trials) {

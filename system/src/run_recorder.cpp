@@ -154,7 +154,11 @@ RecordingInfo RunRecorder::info() const {
 
 RecordedFeatures::RecordedFeatures(models::ServoFeatureSource& source, models::Clock& clock,
                                    RunRecorder& recorder, std::string tip, std::string hole)
-    : source_(source), clock_(clock), recorder_(recorder), tip_(std::move(tip)), hole_(std::move(hole)) {}
+    : source_(source),
+      clock_(clock),
+      recorder_(recorder),
+      tip_(std::move(tip)),
+      hole_(std::move(hole)) {}
 
 models::DeviceStatus RecordedFeatures::measure(models::BoltImagePoints& points) {
   const models::DeviceStatus st = source_.measure(points);

@@ -50,7 +50,8 @@ std::string sheetUpTo(const std::string& sheet_path, const std::string& command,
   throw std::invalid_argument(sheet_path + ": no " + command + " line");
 }
 
-const tasks::CommandRecord* findRecord(const tasks::TaskReport& report, const std::string& command) {
+const tasks::CommandRecord* findRecord(const tasks::TaskReport& report,
+                                       const std::string& command) {
   for (const auto& r : report.records)
     if (r.command == command) return &r;
   return nullptr;

@@ -418,8 +418,8 @@ std::optional<CommandLine> typeLine(const RawLine& raw, const CommandSchema& sch
           text += (i ? "/" : "") + f.text;
           const auto x = parseReal(f.text);
           if (!x) {
-            out.error(at(raw, f), poseValueLabel(schema, naming, number, spec, i) + ": '" +
-                                      f.text + "' is not a number");
+            out.error(at(raw, f), poseValueLabel(schema, naming, number, spec, i) + ": '" + f.text +
+                                      "' is not a number");
             good = false;
           } else {
             m[static_cast<std::size_t>(i)] = *x;

@@ -182,7 +182,10 @@ TEST(AgentProcesses, SameResultAsOneProcess) {
   for (const auto& [i, key] : std::vector<std::pair<int, std::string>>{
            // What the controller measured (the truth observer's true_* figures are added
            // by the run harness only, not to a TaskInstruction sent over the bus).
-           {0, "sigma_mm"}, {0, "left_px"}, {1, "path_length_mm"}, {1, "model_final_error_mm"}}) {
+           {0, "sigma_mm"},
+           {0, "left_px"},
+           {1, "path_length_mm"},
+           {1, "model_final_error_mm"}}) {
     EXPECT_NE(sent.output.find(key + "=" + valueOf(rec[i], key)), std::string::npos)
         << key << "=" << valueOf(rec[i], key) << " not in:\n"
         << sent.output;

@@ -20,7 +20,8 @@ namespace linework::testing {
 
 class FakeJoints final : public models::Arm {
  public:
-  FakeJoints(std::vector<std::string> names, Eigen::VectorXd q) : names_(std::move(names)), q_(q), target_(q) {}
+  FakeJoints(std::vector<std::string> names, Eigen::VectorXd q)
+      : names_(std::move(names)), q_(q), target_(q) {}
   int dof() const override { return int(names_.size()); }
   const std::vector<std::string>& jointNames() const override { return names_; }
   models::DeviceStatus read(models::ArmState& s) override {

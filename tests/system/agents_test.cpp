@@ -51,9 +51,9 @@ struct FakeRun {
       if (n != "Man-machineInterface") names.push_back(n);
     host = std::make_unique<ls::AgentHost>(
         config, names, true, nullptr,
-        [this, can_move, bolt_offset_m](const ls::SystemConfig&, const linework::models::RobotModel& robot,
-                         const linework::models::Environment& env,
-                         const linework::models::StereoRig& rig) {
+        [this, can_move, bolt_offset_m](
+            const ls::SystemConfig&, const linework::models::RobotModel& robot,
+            const linework::models::Environment& env, const linework::models::StereoRig& rig) {
           auto hw = std::make_unique<FakeHardware>(robot, env, rig);
           if (!can_move) hw->setCanMove(false, "the hardware is a test's recording");
           hw->setBoltOffset(bolt_offset_m);
@@ -69,8 +69,8 @@ struct FakeRun {
   }
 
   std::vector<std::string> query(const std::string& agent, const std::string& name) {
-    const la::RequestResult r =
-        tester->request(agent, la::Message{"Tester", "QueryEnvironmentDB", {name}}, std::chrono::seconds(10));
+    const la::RequestResult r = tester->request(
+        agent, la::Message{"Tester", "QueryEnvironmentDB", {name}}, std::chrono::seconds(10));
     EXPECT_EQ(r.status, la::RequestStatus::kOk) << agent << ": " << r.reason;
     return r.result.fields;
   }

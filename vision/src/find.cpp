@@ -1013,8 +1013,12 @@ std::string updateEnvironment(models::Environment& scene, const std::string& fea
     throw std::invalid_argument("updateEnvironment: the Find of " + feature + " did not succeed (" +
                                 result.summary.message + ")");
   }
+  return updateEnvironment(scene, feature, result.hole_world.T_frame_obj);
+}
+
+std::string updateEnvironment(models::Environment& scene, const std::string& feature,
+                              const Eigen::Isometry3d& T_new) {
   const HoleRef h = lookupHole(scene, feature);
-  const Eigen::Isometry3d T_new = result.hole_world.T_frame_obj;
   const Eigen::Vector3d before = scene.worldPose(feature).translation();
   try {
     scene.setWorldPose(feature, T_new);

@@ -49,11 +49,7 @@ int AgentDbs::applyRobotUpdate(const std::vector<std::string>& fields) {
 }
 
 std::string AgentDbs::applyEnvironmentUpdate(const EnvironmentUpdate& u) {
-  vision::FindResult r;
-  r.summary.status = vision::TrackStatus::kOk;
-  r.hole_world.T_frame_obj = u.T_world_feature;
-  r.centre_world.p_m = u.T_world_feature.translation();
-  const std::string what = vision::updateEnvironment(env, u.feature, r);
+  const std::string what = vision::updateEnvironment(env, u.feature, u.T_world_feature);
   if (u.covariance)
     covariance[u.feature] = *u.covariance;
   else
@@ -74,7 +70,8 @@ void AgentDbs::serve(agents::Agent& agent) {
   });
   agent.on("QueryEnvironmentDB", [this, &agent](const Envelope& e) {
     if (e.message.fields.size() != 1 || !env.hasFrame(e.message.fields[0]))
-      throw std::invalid_argument("QueryEnvironmentDB needs one object or feature of the Environment DB");
+      throw std::invalid_argument(
+          "QueryEnvironmentDB needs one object or feature of the Environment DB");
     const std::string& name = e.message.fields[0];
     const Eigen::Matrix4d M = env.worldPose(name).matrix();
     std::string pose;

@@ -29,7 +29,6 @@ using agents::Envelope;
 using agents::Message;
 using tasks::CommandResult;
 
-
 class ArmControllerAgent final : public HostedAgent {
  public:
   explicit ArmControllerAgent(const AgentEnv& env)
@@ -46,10 +45,14 @@ class ArmControllerAgent final : public HostedAgent {
     agent.on("ControlMoveP", [this, &agent](const Envelope& e) {
       return agents::formatResult(kName, "ControlMoveP", controlMoveP(agent, e));
     });
-    registry_.bind("MoveVF", [this, &agent](const tasks::CommandLine& l,
-                                            const tasks::CancelToken& c) { return moveVF(agent, l, c); });
-    registry_.bind("MoveFC", [this, &agent](const tasks::CommandLine& l,
-                                            const tasks::CancelToken& c) { return moveFC(agent, l, c); });
+    registry_.bind("MoveVF",
+                   [this, &agent](const tasks::CommandLine& l, const tasks::CancelToken& c) {
+                     return moveVF(agent, l, c);
+                   });
+    registry_.bind("MoveFC",
+                   [this, &agent](const tasks::CommandLine& l, const tasks::CancelToken& c) {
+                     return moveFC(agent, l, c);
+                   });
     registry_.bind("Gripper", [this](const tasks::CommandLine& l, const tasks::CancelToken&) {
       return gripper(l);
     });
@@ -109,8 +112,8 @@ class ArmControllerAgent final : public HostedAgent {
     log::info("system", std::string(kName) + ": ControlMoveP: executing a " +
                             detail::fixed(plan.trajectory.duration(), 3) + " s move");
     const double t0 = hw_.clock->now_s();
-    const servo::MovePSummary s = movep.execute(
-        plan, ctl_, [&] { return waitPeriod(agent, m.control_period_s, nullptr); });
+    const servo::MovePSummary s =
+        movep.execute(plan, ctl_, [&] { return waitPeriod(agent, m.control_period_s, nullptr); });
     afterMotion(agent);
     CommandResult r;
     // Not settled is a failure: the arm did not reach the goal (e.g. the bolt touched).
@@ -123,7 +126,8 @@ class ArmControllerAgent final : public HostedAgent {
     return r;
   }
 
-  servo::MoveVFRequest moveVFRequest(const tasks::CommandLine& line, const std::string& hole) const {
+  servo::MoveVFRequest moveVFRequest(const tasks::CommandLine& line,
+                                     const std::string& hole) const {
     const models::Kinematics kin(dbs_.robot);
     const Eigen::Isometry3d T_bw = dbs_.T_base_world();
     servo::MoveVFRequest req;
@@ -146,7 +150,8 @@ class ArmControllerAgent final : public HostedAgent {
 
   CommandResult moveVF(agents::Agent& agent, const tasks::CommandLine& line,
                        const tasks::CancelToken& cancel) {
-    if (const std::string why = cannotMove("MoveVF"); !why.empty()) return CommandResult::failure(why);
+    if (const std::string why = cannotMove("MoveVF"); !why.empty())
+      return CommandResult::failure(why);
     if (!hw_.bolt_features)
       return CommandResult::failure("MoveVF: " + hw_.name + " has no bolt feature source");
     if (!env_.rig) return CommandResult::failure("MoveVF: no stereo calibration");
@@ -170,9 +175,8 @@ class ArmControllerAgent final : public HostedAgent {
     const servo::MoveVFRequest req = moveVFRequest(line, hole);
     const double t0 = hw_.clock->now_s();
     const servo::MoveVF vf(*env_.rig);
-    const servo::MoveVFSummary s = vf.run(req, streamer, *features, [&] {
-      return waitPeriod(agent, so.period_s, &cancel);
-    });
+    const servo::MoveVFSummary s =
+        vf.run(req, streamer, *features, [&] { return waitPeriod(agent, so.period_s, &cancel); });
     afterMotion(agent);
     CommandResult r;
     r.status = s.ok() ? tasks::CommandStatus::Succeeded : tasks::CommandStatus::Failed;
@@ -185,7 +189,8 @@ class ArmControllerAgent final : public HostedAgent {
     detail::addValue(r, "final_controllable_error_px", s.final_controllable_error_px, 4);
     // MoveVF's hole input, for the truth observer's true_input_* figures.
     r.values.emplace_back("hole_input_left_m", detail::vectorText(req.T_left_hole.translation()));
-    r.values.emplace_back("hole_input_axis_left", detail::vectorText(req.T_left_hole.linear().col(2)));
+    r.values.emplace_back("hole_input_axis_left",
+                          detail::vectorText(req.T_left_hole.linear().col(2)));
     addTimes(r, t0);
     if (!env_.config.out_dir.empty()) {
       std::vector<std::vector<double>> rows;
@@ -212,11 +217,13 @@ class ArmControllerAgent final : public HostedAgent {
     const Eigen::Vector3d before = dbs_.env.worldPose(hole).translation();
     const std::vector<std::string> fields = encode(u);
     dbs_.applyEnvironmentUpdate(decodeEnvironmentUpdate(fields, dbs_.context, kName));
-    detail::addValue(r, "hole_update_mm", 1e3 * (dbs_.env.worldPose(hole).translation() - before).norm(), 2);
+    detail::addValue(r, "hole_update_mm",
+                     1e3 * (dbs_.env.worldPose(hole).translation() - before).norm(), 2);
     agents::notify(agent, dbAgents(), "UpdateEnvironmentDB", fields);
   }
 
-  servo::MoveFCRequest moveFCRequest(const tasks::CommandLine& line, const std::string& hole) const {
+  servo::MoveFCRequest moveFCRequest(const tasks::CommandLine& line,
+                                     const std::string& hole) const {
     servo::MoveFCRequest req;
     req.T_base_hole = dbs_.T_base_world() * dbs_.env.worldPose(hole);
     req.force_N = line.number("force");
@@ -236,8 +243,10 @@ class ArmControllerAgent final : public HostedAgent {
 
   CommandResult moveFC(agents::Agent& agent, const tasks::CommandLine& line,
                        const tasks::CancelToken& cancel) {
-    if (const std::string why = cannotMove("MoveFC"); !why.empty()) return CommandResult::failure(why);
-    if (!hw_.wrist_ft) return CommandResult::failure("MoveFC: " + hw_.name + " has no wrist F/T sensor");
+    if (const std::string why = cannotMove("MoveFC"); !why.empty())
+      return CommandResult::failure(why);
+    if (!hw_.wrist_ft)
+      return CommandResult::failure("MoveFC: " + hw_.name + " has no wrist F/T sensor");
     const std::string hole = line.word("target");
     servo::PoseStreamerOptions so;
     so.period_s = 0.002;
@@ -247,9 +256,8 @@ class ArmControllerAgent final : public HostedAgent {
     const servo::MoveFCRequest req = moveFCRequest(line, hole);
     const double t0 = hw_.clock->now_s();
     const servo::MoveFC fc(dbs_.robot);
-    const servo::MoveFCSummary s = fc.run(req, streamer, *hw_.wrist_ft, [&] {
-      return waitPeriod(agent, so.period_s, &cancel);
-    });
+    const servo::MoveFCSummary s = fc.run(req, streamer, *hw_.wrist_ft,
+                                          [&] { return waitPeriod(agent, so.period_s, &cancel); });
     afterMotion(agent);
     CommandResult r;
     r.status = s.ok() ? tasks::CommandStatus::Succeeded : tasks::CommandStatus::Failed;
@@ -271,9 +279,11 @@ class ArmControllerAgent final : public HostedAgent {
 
   CommandResult gripper(const tasks::CommandLine& line) {
     const std::string action = line.word("action");
-    if (const std::string why = cannotMove("Gripper"); !why.empty()) return CommandResult::failure(why);
+    if (const std::string why = cannotMove("Gripper"); !why.empty())
+      return CommandResult::failure(why);
     if (!hw_.gripper) return CommandResult::failure("Gripper: " + hw_.name + " has no gripper");
-    const auto cmd = action == "Close" ? models::GripperCommand::kClose : models::GripperCommand::kOpen;
+    const auto cmd =
+        action == "Close" ? models::GripperCommand::kClose : models::GripperCommand::kOpen;
     if (hw_.gripper->command(cmd) != models::DeviceStatus::kOk)
       return CommandResult::failure("Gripper " + action + ": " + hw_.gripper->lastError());
     CommandResult r =

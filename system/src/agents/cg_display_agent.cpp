@@ -38,7 +38,8 @@ class CGDisplayAgent final : public HostedAgent {
   void loop(agents::Agent& agent) override {
     while (!env_.stop.load()) {
       agent.runOnce(std::chrono::milliseconds(20));
-      while (auto s = agent.link().receiveState(std::chrono::seconds(0))) onState(s->first, s->second);
+      while (auto s = agent.link().receiveState(std::chrono::seconds(0)))
+        onState(s->first, s->second);
       env_.count(agent);
     }
   }
@@ -73,6 +74,14 @@ class CGDisplayAgent final : public HostedAgent {
     }
   }
 
+  /// The first hole feature of the Environment DB; "" when it has none.
+  std::string firstHole() const {
+    for (const auto& o : dbs_.env.objects())
+      for (const auto& f : o.features)
+        if (f.type == models::FeatureType::Hole) return f.name;
+    return "";
+  }
+
   /// Looks at the middle of the believed bolt tip and the first hole of the scene.
   models::SceneView view() const {
     const models::Kinematics kin(dbs_.robot);
@@ -80,10 +89,8 @@ class CGDisplayAgent final : public HostedAgent {
                                                         : dbs_.robot.tool.tcp_frame;
     const Eigen::Vector3d p_tip = kin.fkWorld(dbs_.robot.state, tip).translation();
     Eigen::Vector3d p_hole = p_tip;
-    for (const auto& o : dbs_.env.objects())
-      for (const auto& f : o.features)
-        if (f.type == models::FeatureType::Hole && p_hole == p_tip)
-          p_hole = dbs_.env.worldPose(f.name).translation();
+    if (const std::string hole = firstHole(); !hole.empty())
+      p_hole = dbs_.env.worldPose(hole).translation();
     models::SceneView v;
     v.look_at_world_m = 0.5 * (p_tip + p_hole);
     v.eye_world_m = v.look_at_world_m + Eigen::Vector3d(-0.16, -0.30, 0.12);
@@ -96,8 +103,10 @@ class CGDisplayAgent final : public HostedAgent {
   Message snapshot(const Envelope& e) {
     if (e.message.fields.empty() || !agents::isValidName(e.message.fields[0]))
       throw std::invalid_argument("Snapshot needs a picture name (letters, digits, - _ .)");
-    if (env_.config.out_dir.empty()) return Message{kName, "Snapshot", {"skipped", "no output folder"}};
-    if (!hw_.renderer) return Message{kName, "Snapshot", {"skipped", hw_.name + " has no renderer"}};
+    if (env_.config.out_dir.empty())
+      return Message{kName, "Snapshot", {"skipped", "no output folder"}};
+    if (!hw_.renderer)
+      return Message{kName, "Snapshot", {"skipped", hw_.name + " has no renderer"}};
     models::Image rgb;
     if (hw_.renderer->render(dbs_.robot, dbs_.env, view(), rgb) != models::DeviceStatus::kOk)
       throw std::runtime_error(hw_.renderer->lastError());

@@ -25,9 +25,9 @@ struct AgentEnv {
   std::shared_ptr<agents::BusContext> context;
   const agents::BusEndpoints& endpoints;
   const tasks::CommandRegistry& registry;
-  const models::RobotModel& robot;        ///< Nominal, as loaded: each agent copies it.
+  const models::RobotModel& robot;  ///< Nominal, as loaded: each agent copies it.
   const models::Environment& environment;
-  const models::StereoRig* rig = nullptr;  ///< The believed calibration (hardware agents).
+  const models::StereoRig* rig = nullptr;   ///< The believed calibration (hardware agents).
   models::HardwareSet* hardware = nullptr;  ///< The seam (hardware agents only).
   RunRecorder* recorder = nullptr;          ///< nullptr: not recording.
   const std::atomic<bool>& stop;

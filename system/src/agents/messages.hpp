@@ -36,7 +36,7 @@ struct ControlMoveP {
   std::string robot_frame;  ///< The moved robot frame.
   Eigen::Isometry3d T_base_start = Eigen::Isometry3d::Identity();
   Eigen::Isometry3d T_base_goal = Eigen::Isometry3d::Identity();
-  double velocity_cmps = 0.0;          ///< The paper's units (servo::PaperMotionParameters).
+  double velocity_cmps = 0.0;  ///< The paper's units (servo::PaperMotionParameters).
   double angular_velocity_degps = 0.0;
   double sampling_ms = 0.0;
   double control_period_s = 0.01;

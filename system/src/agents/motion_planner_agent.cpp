@@ -55,18 +55,19 @@ class MotionPlannerAgent final : public HostedAgent {
 
   void serve(agents::Agent& agent) override {
     dbs_.serve(agent);
-    registry_.bind("MoveP", [this, &agent](const tasks::CommandLine& line,
-                                           const tasks::CancelToken&) {
-      return moveP(agent, line);
-    });
+    registry_.bind("MoveP",
+                   [this, &agent](const tasks::CommandLine& line, const tasks::CancelToken&) {
+                     return moveP(agent, line);
+                   });
     agents::serveCommands(agent, registry_, dbs_.context);
     agent.on("TrajectoryMoveP", [this, &agent](const Envelope& e) {
       const auto table =
           tasks::buildCommandTable("MoveP/" + agents::joinFields(e.message.fields),
                                    "<message from " + e.peer + ">", registry_, dbs_.context);
       if (!table.ok() || table.commands.size() != 1)
-        return agents::formatResult(kName, "TrajectoryMoveP",
-                                    CommandResult::failure(detail::oneLine(table.diagnosticsText())));
+        return agents::formatResult(
+            kName, "TrajectoryMoveP",
+            CommandResult::failure(detail::oneLine(table.diagnosticsText())));
       return agents::formatResult(kName, "TrajectoryMoveP", moveP(agent, table.commands.front()));
     });
   }
@@ -86,7 +87,8 @@ class MotionPlannerAgent final : public HostedAgent {
     ModelArm model_arm(dbs_.robot);
     servo::ArmController model_ctl(dbs_.robot, model_arm);
     const servo::MovePPlan plan = planner.plan(req, model_ctl);
-    if (!plan.ok()) return CommandResult::failure(detail::oneLine("MotionPlanner: " + plan.message));
+    if (!plan.ok())
+      return CommandResult::failure(detail::oneLine("MotionPlanner: " + plan.message));
     ControlMoveP m;
     m.frame = req.instruction_frame;
     m.robot_frame = dbs_.robot.tool.tcp_frame;

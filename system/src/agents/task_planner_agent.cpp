@@ -98,7 +98,8 @@ class TaskPlannerAgent final : public HostedAgent {
     running_->step();
     pause_requested_ = true;
     // Reply once the step has begun, so that Status right after says so.
-    if (paused) running_->waitForState(tasks::PlannerState::Running, std::chrono::milliseconds(500));
+    if (paused)
+      running_->waitForState(tasks::PlannerState::Running, std::chrono::milliseconds(500));
     return reply("Step", paused ? "stepping" : "pausing");
   }
 
@@ -151,7 +152,8 @@ class TaskPlannerAgent final : public HostedAgent {
     try {
       table = reader_->receive("TaskInstruction", task);
     } catch (const models::ParseError& ex) {
-      return result(tasks::CommandResult::failure(detail::oneLine(std::string("bad task sheet: ") + ex.what())));
+      return result(tasks::CommandResult::failure(
+          detail::oneLine(std::string("bad task sheet: ") + ex.what())));
     } catch (const std::invalid_argument& ex) {
       return result(tasks::CommandResult::failure(detail::oneLine(ex.what())));
     }

@@ -55,11 +55,13 @@ class VehicleControllerAgent final : public HostedAgent {
     vc_.readNow();
     vc_.storeState(dbs_.robot);
     dbs_.refresh();
-    agents::notify(agent, dbAgents(), "UpdateRobotDB", robotStateFields(dbs_.robot, names, hw_.clock->now_s()));
+    agents::notify(agent, dbAgents(), "UpdateRobotDB",
+                   robotStateFields(dbs_.robot, names, hw_.clock->now_s()));
     if (st != servo::ControlStatus::kDone)
       return CommandResult::failure("MoveVehicle: " + std::string(servo::toString(st)) + " " +
                                     vc_.lastError());
-    CommandResult r = CommandResult::success(detail::oneLine(vc_.tracking().report(vc_.jointNames())));
+    CommandResult r =
+        CommandResult::success(detail::oneLine(vc_.tracking().report(vc_.jointNames())));
     r.values.emplace_back("duration_s", detail::fixed(vc_.tracking().duration_s, 3));
     return r;
   }

@@ -31,7 +31,6 @@ namespace {
 using agents::Message;
 using tasks::CommandResult;
 
-
 /// The tracker models (.cao) of the objects that own holes, written once into a folder of
 /// this agent's, removed with it.
 class TrackerModels {
@@ -61,7 +60,10 @@ class TrackerModels {
 class VisionSystemAgent final : public HostedAgent {
  public:
   explicit VisionSystemAgent(const AgentEnv& env)
-      : HostedAgent(env), registry_(env.registry), dbs_(env.robot, env.environment), hw_(*env.hardware) {}
+      : HostedAgent(env),
+        registry_(env.registry),
+        dbs_(env.robot, env.environment),
+        hw_(*env.hardware) {}
 
   void serve(agents::Agent& agent) override {
     dbs_.serve(agent);
@@ -101,7 +103,8 @@ class VisionSystemAgent final : public HostedAgent {
 
   CommandResult find(agents::Agent& agent, const tasks::CommandLine& line) {
     if (line.word("kind") != "Hole")
-      return CommandResult::failure("Find/" + line.word("kind") + ": the vision system finds holes only");
+      return CommandResult::failure("Find/" + line.word("kind") +
+                                    ": the vision system finds holes only");
     if (!hw_.stereo) return CommandResult::failure("Find: " + hw_.name + " has no stereo camera");
     if (!env_.rig) return CommandResult::failure("Find: no stereo calibration");
     const std::string hole = line.word("target");
@@ -127,9 +130,9 @@ class VisionSystemAgent final : public HostedAgent {
     }
     if (env_.recorder) env_.recorder->recordFind(frame, hole, result, dbs_.robot);
     if (!result.ok())
-      return CommandResult::failure(detail::oneLine(
-          "Find " + hole + ": " + result.summary.message +
-          (object_report.empty() ? "" : "; " + object_report)));
+      return CommandResult::failure(
+          detail::oneLine("Find " + hole + ": " + result.summary.message +
+                          (object_report.empty() ? "" : "; " + object_report)));
     const Eigen::Vector3d db_before = dbs_.env.worldPose(hole).translation();
     const std::string what = update(agent, hole, result, frame.stamp_s);
     if (!env_.config.out_dir.empty() && env_.config.pictures) {
@@ -137,8 +140,9 @@ class VisionSystemAgent final : public HostedAgent {
       writeFindPictures(env_.config.out_dir, frame.left, env_.rig->left, result,
                         feat ? feat->diameter_m : 0.018);
     }
-    CommandResult r = CommandResult::success(detail::oneLine(
-        result.summary.report() + "; " + (object_report.empty() ? "" : object_report + "; ") + what));
+    CommandResult r = CommandResult::success(
+        detail::oneLine(result.summary.report() + "; " +
+                        (object_report.empty() ? "" : object_report + "; ") + what));
     const Eigen::Vector3d sd = result.centre_world.covariance_m2.diagonal().cwiseSqrt();
     r.values.emplace_back("mode", mode);
     detail::addValue(r, "sigma_mm", 1e3 * sd.norm(), 3);
@@ -147,14 +151,15 @@ class VisionSystemAgent final : public HostedAgent {
     r.values.emplace_back("left_px", detail::fixed(result.summary.left.measured_px.x(), 2) + "," +
                                          detail::fixed(result.summary.left.measured_px.y(), 2));
     r.values.emplace_back("centre_world_m", detail::vectorText(result.centre_world.p_m));
-    r.values.emplace_back("axis_world", detail::vectorText(result.hole_world.T_frame_obj.linear().col(2)));
+    r.values.emplace_back("axis_world",
+                          detail::vectorText(result.hole_world.T_frame_obj.linear().col(2)));
     return r;
   }
 
   /// The found hole into every agent's Environment DB (this one's first, from the message
   /// as it travels) and onto the "tracked_pose" topic. Returns what was updated here.
-  std::string update(agents::Agent& agent, const std::string& hole, const vision::FindResult& result,
-                     double stamp_s) {
+  std::string update(agents::Agent& agent, const std::string& hole,
+                     const vision::FindResult& result, double stamp_s) {
     EnvironmentUpdate u;
     u.feature = hole;
     u.T_world_feature = result.hole_world.T_frame_obj;

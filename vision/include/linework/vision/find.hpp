@@ -265,4 +265,11 @@ FindResult findHoleManual(const models::StereoRig& rig, const Eigen::Vector2d& p
 std::string updateEnvironment(models::Environment& scene, const std::string& feature,
                               const FindResult& result);
 
+/// The same rule for a feature's measured world pose, however it was measured (Find, or
+/// MoveVF's re-placed hole): the feature moves to T_world_feature, or its owning object
+/// moves rigidly so that it lands there. Throws std::invalid_argument for a feature that is
+/// not a hole of the scene.
+std::string updateEnvironment(models::Environment& scene, const std::string& feature,
+                              const Eigen::Isometry3d& T_world_feature);
+
 }  // namespace linework::vision

@@ -26,10 +26,10 @@
 namespace linework::models {
 
 struct HardwareSet {
-  std::string name;  ///< For messages: "simulation", "replay of DIR".
-  Clock* clock = nullptr;            ///< Required.
-  Arm* arm = nullptr;                ///< Required (replay: read-only).
-  Arm* platform = nullptr;           ///< Required (replay: read-only).
+  std::string name;         ///< For messages: "simulation", "replay of DIR".
+  Clock* clock = nullptr;   ///< Required.
+  Arm* arm = nullptr;       ///< Required (replay: read-only).
+  Arm* platform = nullptr;  ///< Required (replay: read-only).
   ForceTorqueSensor* wrist_ft = nullptr;
   Gripper* gripper = nullptr;
   StereoCamera* stereo = nullptr;
@@ -37,8 +37,8 @@ struct HardwareSet {
   ServoFeatureSource* bolt_features = nullptr;
   /// The stereo camera's frame period (MoveVF runs one iteration per frame), s.
   double camera_period_s = 0.02;
-  ImagePointPicker* picker = nullptr;     ///< The operator's clicks (Manual Find).
-  SceneRenderer* renderer = nullptr;      ///< The CG display's pictures.
+  ImagePointPicker* picker = nullptr;  ///< The operator's clicks (Manual Find).
+  SceneRenderer* renderer = nullptr;   ///< The CG display's pictures.
   /// False for hardware whose arm and platform cannot move (a recording): the motion
   /// commands are refused with `why_not_moving`.
   bool can_move = true;
