@@ -94,9 +94,11 @@ class ArmControllerAgent final : public HostedAgent {
                    robotStateFields(dbs_.robot, dbs_.robot.armJointNames(), hw_.clock->now_s()));
   }
 
+  /// The command's span on the hardware's clock, at full precision: the truth observer
+  /// takes its samples at these times.
   void addTimes(CommandResult& r, double t_start_s) const {
-    detail::addValue(r, "t_start_s", t_start_s, 4);
-    detail::addValue(r, "t_end_s", hw_.clock->now_s(), 4);
+    r.values.emplace_back("t_start_s", detail::exact(t_start_s));
+    r.values.emplace_back("t_end_s", detail::exact(hw_.clock->now_s()));
   }
 
   CommandResult controlMoveP(agents::Agent& agent, const Envelope& e) {
