@@ -90,9 +90,11 @@ void TruthObserver::score(const tasks::CommandTable& table, tasks::TaskReport& r
       continue;
     if (r.index >= table.commands.size()) continue;
     const tasks::CommandLine& line = table.commands[r.index];
-    const double t_end = number(r, "t_end_s");
-    const TruthSample& end = at(std::isfinite(t_end) ? t_end : samples_.back().t_s);
     if (r.command == "Find") scoreFind(line, r);
+    // A motion that did not run (refused before it moved) has no times and no figures.
+    const double t_end = number(r, "t_end_s");
+    if (!std::isfinite(t_end)) continue;
+    const TruthSample& end = at(t_end);
     if (r.command == "MoveP") scoreMoveP(line, end, r);
     if (r.command == "MoveVF") scoreMoveVF(line, end, r);
     if (r.command == "MoveFC") scoreMoveFC(line, end, r);

@@ -4,7 +4,7 @@
 // true_* figures to the report's records. Only the simulation's side calls it.
 //
 // Figures, per command of the table (by the record's index; a command that did not
-// succeed or fail gets none). Times are the results' t_start_s and t_end_s (robot time on
+// succeed or fail gets none, nor a motion without times: refused before it moved). Times are the results' t_start_s and t_end_s (robot time on
 // the simulated clock); the sample at a time is the last one taken at or before it.
 //   Find    error_mm               |found centre - true hole centre| (centre_world_m)
 //           true_axis_error_deg    angle of the found axis (axis_world) to the true axis
