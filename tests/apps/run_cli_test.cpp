@@ -80,7 +80,9 @@ std::string config(const std::filesystem::path& dir, int port, bool realtime, in
   return path;
 }
 
-int testPort(int slot) { return 30000 + int(getpid() % 5000) * 6 + slot * 3; }
+// Three ports per slot, below Linux's ephemeral range (32768-60999 by default), where a
+// client connection of a test running alongside may already hold the port.
+int testPort(int slot) { return 20000 + int(getpid() % 1400) * 9 + slot * 3; }
 
 std::string valueOf(const linework::tasks::CommandRecord& r, const std::string& key) {
   for (const auto& [k, v] : r.values)
