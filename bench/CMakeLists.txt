@@ -82,3 +82,10 @@ target_include_directories(vision_pose_refinement_bench PRIVATE ${PROJECT_SOURCE
 add_executable(vision_cloud_registration_bench vision_cloud_registration_bench.cpp)
 target_link_libraries(vision_cloud_registration_bench PRIVATE linework::vision linework::sim)
 target_include_directories(vision_cloud_registration_bench PRIVATE ${PROJECT_SOURCE_DIR}/tests)
+
+# The held bolt measured in rendered images (vision/bolt_features.hpp): pixel error against
+# the true projection, lost frames, cost per stereo pair beside a whole rendered pair.
+add_executable(vision_bolt_features_bench vision_bolt_features_bench.cpp)
+target_link_libraries(vision_bolt_features_bench PRIVATE linework::vision linework::servo linework::sim
+                      linework::calibration)
+target_include_directories(vision_bolt_features_bench PRIVATE ${PROJECT_SOURCE_DIR}/tests)

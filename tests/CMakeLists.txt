@@ -48,6 +48,8 @@ linework_add_test(calibration_rectification_test SOURCES calibration/rectificati
                   DEPS linework::calibration linework::sim LABELS calibration)
 linework_add_test(vision_hole_detection_test SOURCES vision/hole_detection_test.cpp
                   DEPS linework::vision linework::sim LABELS vision)
+linework_add_test(vision_bolt_features_test SOURCES vision/bolt_features_test.cpp DEPS linework::vision
+                  LABELS vision)
 linework_add_test(vision_find_test SOURCES vision/find_test.cpp
                   DEPS linework::vision linework::sim LABELS vision)
 linework_add_test(apps_find_cli_test SOURCES apps/find_cli_test.cpp LABELS apps RUNS_CLI)

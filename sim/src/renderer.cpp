@@ -175,6 +175,10 @@ struct Renderer::Impl {
   RenderStatus renderSquare(const World& world, int w, int h, double f_px, double cx, double cy,
                             const Eigen::Isometry3d& T_world_cam, unsigned char* rgb,
                             float* depth_m);
+  /// The checks of every camera render: the renderer's own world, a finite rigid pose
+  /// (false with last_error set).
+  bool checkWorldAndPose(const World& world, const Eigen::Isometry3d& T_world_cam,
+                         const char* what);
 };
 
 Renderer::Renderer(const World& world, const RendererOptions& options)
@@ -351,18 +355,61 @@ RenderStatus Renderer::Impl::renderSquare(const World& world, int w, int h, doub
   return RenderStatus::kOk;
 }
 
+/// The checks of every camera render: the renderer's own world, a finite rigid pose.
+bool Renderer::Impl::checkWorldAndPose(const World& world, const Eigen::Isometry3d& T_world_cam,
+                                       const char* what) {
+  if (world.impl().model != model) {
+    last_error =
+        std::string("Renderer: ") + what + " on a different world than the renderer was made for";
+    return false;
+  }
+  if (!finite(T_world_cam) || !models::isRotation(T_world_cam.linear(), 1e-6)) {
+    last_error = "Renderer: T_world_cam is not finite or its rotation is not orthonormal";
+    return false;
+  }
+  return true;
+}
+
+RenderStatus Renderer::renderWindow(const World& world, double f_px, double cx_px, double cy_px,
+                                    int width_px, int height_px,
+                                    const Eigen::Isometry3d& T_world_cam, models::Image& rgb) {
+  Impl& im = *impl_;
+  if (!im.checkWorldAndPose(world, T_world_cam, "renderWindow")) return RenderStatus::kInvalidInput;
+  if (!(std::isfinite(f_px) && f_px > 0 && std::isfinite(cx_px) && std::isfinite(cy_px)) ||
+      width_px < 1 || height_px < 1 || width_px > im.options.max_width_px ||
+      height_px > im.options.max_height_px) {
+    im.last_error =
+        "Renderer: renderWindow needs f_px > 0, a finite principal point and a "
+        "size from 1 x 1 to the " +
+        std::to_string(im.options.max_width_px) + " x " + std::to_string(im.options.max_height_px) +
+        " px limit, got " + std::to_string(width_px) + " x " + std::to_string(height_px);
+    return RenderStatus::kInvalidInput;
+  }
+  if (!im.context_made) {
+    im.last_error = "Renderer: no MuJoCo render context (an earlier resize failed)";
+    return RenderStatus::kContextLost;
+  }
+  if (const RenderStatus status = im.reserve(world, width_px, height_px);
+      status != RenderStatus::kOk) {
+    return status;
+  }
+  rgb.data.resize(static_cast<size_t>(width_px) * height_px * 3);
+  const RenderStatus status = im.renderSquare(world, width_px, height_px, f_px, cx_px, cy_px,
+                                              T_world_cam, rgb.data.data(), nullptr);
+  if (status != RenderStatus::kOk) return status;
+  rgb.width = width_px;
+  rgb.height = height_px;
+  rgb.channels = 3;
+  rgb.stamp_s = world.time_s();
+  return RenderStatus::kOk;
+}
+
 RenderStatus Renderer::renderPinhole(const World& world, const models::PinholeCamera& camera,
                                      const Eigen::Isometry3d& T_world_cam, models::Image& rgb,
                                      models::DepthImage* depth) {
   Impl& im = *impl_;
-  if (world.impl().model != im.model) {
-    im.last_error = "Renderer: renderPinhole on a different world than the renderer was made for";
+  if (!im.checkWorldAndPose(world, T_world_cam, "renderPinhole"))
     return RenderStatus::kInvalidInput;
-  }
-  if (!finite(T_world_cam) || !models::isRotation(T_world_cam.linear(), 1e-6)) {
-    im.last_error = "Renderer: T_world_cam is not finite or its rotation is not orthonormal";
-    return RenderStatus::kInvalidInput;
-  }
   const int w = camera.width();
   const int h = camera.height();
   const double fx = camera.fx();

@@ -138,6 +138,8 @@ struct CameraPipeline {
   cv::Mat map_linear_xy;    // CV_16SC2: integer part of the bilinear map (OpenCV fixed point)
   cv::Mat map_linear_frac;  // CV_16UC1: its 1/32 px fraction index
   cv::Mat map_nearest;      // CV_16SC2: the nearest-neighbour map for depth
+  cv::Mat map_x, map_y;     // CV_32FC1, one per output pixel: where it samples the ideal render
+  cv::Point window_origin;  // region of interest: the ideal window's top-left in the ideal render
   int supersampling = 1;    // the ideal render and the bilinear map are this much finer
   cv::Mat fine;             // CV_8UC3: the remapped image before the box average (s > 1)
   cv::Mat valid;            // CV_8UC1: 255 valid, 0 not
@@ -216,6 +218,8 @@ void buildDistortionMap(CameraPipeline& pipe, int max_w, int max_h, const char* 
   }
   cv::Mat unused;
   cv::convertMaps(map_x, map_y, pipe.map_nearest, unused, CV_16SC2, true);
+  pipe.map_x = map_x;
+  pipe.map_y = map_y;
   pipe.supersampling = s;
   if (s > 1) {
     // The s x s sub-pixel centres (u - 1/2 + (i + 1/2) / s) are where cv::resize's linear
@@ -244,6 +248,7 @@ struct SimStereoCamera::Impl {
   std::vector<std::int16_t> noise_table;           // empty: no noise
   std::array<std::vector<std::int16_t>, 2> noise;  // each camera's next samples
   std::mt19937_64 rng;
+  std::array<cv::Rect, 2> roi;            // empty: the whole image
   std::vector<models::StereoFrame> ring;  // latency_frames + 1 slots
   std::int64_t renders = 0;
   std::string last_error;
@@ -265,6 +270,10 @@ struct SimStereoCamera::Impl {
   /// Distortion remap and noise of camera `index`; touches only that camera's buffers,
   /// so it may run beside the other camera's renderIdeal.
   void postProcess(int index, models::Image& out, models::DepthImage* depth);
+  /// The region-of-interest path of renderIdeal + postProcess (sim_camera.hpp, "Regions
+  /// of interest"): only the ideal pixels that the region samples are rendered.
+  models::DeviceStatus renderRegion(int index, const Eigen::Isometry3d& T_world_cam);
+  void postProcessRegion(int index, models::Image& out);
 };
 
 SimStereoCamera::SimStereoCamera(World& world, Renderer& renderer, SimStereoCameraSetup setup,
@@ -383,8 +392,127 @@ void SimStereoCamera::Impl::postProcess(int index, models::Image& out, models::D
 void SimStereoCamera::Impl::drawNoise(int index) {
   if (noise_table.empty()) return;
   const models::PinholeCamera& cam = pipes[index].true_camera;
-  drawNoiseSamples(noise[index], static_cast<size_t>(cam.width()) * cam.height() * 3, rng,
-                   noise_table);
+  const size_t pixels = roi[index].empty() ? static_cast<size_t>(cam.width()) * cam.height()
+                                           : static_cast<size_t>(roi[index].area());
+  drawNoiseSamples(noise[index], pixels * 3, rng, noise_table);
+}
+
+models::DeviceStatus SimStereoCamera::setRegionsOfInterest(const models::PixelRegion& left,
+                                                           const models::PixelRegion& right) {
+  Impl& im = *impl_;
+  const models::PixelRegion regions[2] = {left, right};
+  std::array<cv::Rect, 2> rects;
+  for (int i = 0; i < 2; ++i) {
+    const models::PinholeCamera& cam = im.pipes[i].true_camera;
+    const models::PixelRegion& r = regions[i];
+    if (r.empty()) continue;
+    if (!im.pipes[i].distorted && cam.fx() != cam.fy()) {
+      im.last_error =
+          "SimStereoCamera: regions of interest need square pixels when the image "
+          "is not resampled (no distortion, supersampling 1)";
+      return models::DeviceStatus::kUnsupported;
+    }
+    if (r.x < 0 || r.y < 0 || r.x + r.width > cam.width() || r.y + r.height > cam.height()) {
+      im.last_error = std::string("SimStereoCamera: the ") + (i == 0 ? "left" : "right") +
+                      " region of interest " + std::to_string(r.width) + " x " +
+                      std::to_string(r.height) + " at (" + std::to_string(r.x) + ", " +
+                      std::to_string(r.y) + ") is not inside the " + std::to_string(cam.width()) +
+                      " x " + std::to_string(cam.height()) + " image";
+      return models::DeviceStatus::kInvalidInput;
+    }
+    rects[i] = cv::Rect(r.x, r.y, r.width, r.height);
+  }
+  im.roi = rects;
+  return models::DeviceStatus::kOk;
+}
+
+models::DeviceStatus SimStereoCamera::Impl::renderRegion(int index,
+                                                         const Eigen::Isometry3d& T_world_cam) {
+  CameraPipeline& pipe = pipes[index];
+  const cv::Rect r = roi[index];
+  double f = 0, cx = 0, cy = 0;
+  cv::Rect box;
+  if (!pipe.distorted) {
+    // No distortion and no supersampling: square pixels (setRegionsOfInterest), the ideal
+    // render is the output.
+    const models::PinholeCamera& c = pipe.true_camera;
+    f = c.fx(), cx = c.cx(), cy = c.cy();
+    box = r;
+  } else {
+    // The ideal pixels the region samples: the 1x map's box over the region's valid pixels,
+    // widened by the supersampled sub-pixel centres (+-s/2 around each 1x sample) and the
+    // bilinear taps.
+    const cv::Mat valid_roi = pipe.valid(r);
+    if (cv::countNonZero(valid_roi) == 0) {
+      pipe.ideal.width = pipe.ideal.height = 0;  // nothing to render: the region stays 0
+      pipe.ideal.stamp_s = world.time_s();
+      return models::DeviceStatus::kOk;
+    }
+    double min_x, max_x, min_y, max_y;
+    cv::minMaxLoc(pipe.map_x(r), &min_x, &max_x, nullptr, nullptr, valid_roi);
+    cv::minMaxLoc(pipe.map_y(r), &min_y, &max_y, nullptr, nullptr, valid_roi);
+    const models::PinholeCamera& rc = *pipe.render_camera;
+    const int s = pipe.supersampling;
+    const int a0 = std::max(0, static_cast<int>(std::floor(min_x)) - s - 1);
+    const int b0 = std::max(0, static_cast<int>(std::floor(min_y)) - s - 1);
+    const int a1 = std::min(rc.width(), static_cast<int>(std::ceil(max_x)) + s + 2);
+    const int b1 = std::min(rc.height(), static_cast<int>(std::ceil(max_y)) + s + 2);
+    f = rc.fx(), cx = rc.cx(), cy = rc.cy();
+    box = cv::Rect(a0, b0, a1 - a0, b1 - b0);
+  }
+  pipe.window_origin = box.tl();
+  if (renderer.renderWindow(world, f, cx - box.x, cy - box.y, box.width, box.height, T_world_cam,
+                            pipe.ideal) != RenderStatus::kOk) {
+    last_error = "SimStereoCamera: render failed: " + renderer.lastError();
+    return models::DeviceStatus::kFault;
+  }
+  return models::DeviceStatus::kOk;
+}
+
+void SimStereoCamera::Impl::postProcessRegion(int index, models::Image& out) {
+  CameraPipeline& pipe = pipes[index];
+  const cv::Rect r = roi[index];
+  const int w = pipe.true_camera.width();
+  const int h = pipe.true_camera.height();
+  out.width = w;
+  out.height = h;
+  out.channels = 3;
+  out.data.assign(static_cast<size_t>(w) * h * 3, 0);
+  out.stamp_s = pipe.ideal.stamp_s;
+  cv::Mat image(h, w, CV_8UC3, out.data.data());
+  cv::Mat dst = image(r);
+  if (pipe.ideal.width > 0) {
+    const cv::Mat ideal(pipe.ideal.height, pipe.ideal.width, CV_8UC3, pipe.ideal.data.data());
+    if (!pipe.distorted) {
+      ideal.copyTo(dst);
+    } else {
+      // The full image's maps over the region, moved to the window's origin: integer
+      // parts shift exactly, the 1/32 px fractions are unchanged, so every output pixel
+      // samples what it samples in the whole image.
+      const int s = pipe.supersampling;
+      const cv::Rect fine_r(s * r.x, s * r.y, s * r.width, s * r.height);
+      cv::Mat xy;
+      cv::subtract(pipe.map_linear_xy(fine_r),
+                   cv::Scalar(pipe.window_origin.x, pipe.window_origin.y), xy);
+      if (s > 1) {
+        cv::Mat fine;
+        cv::remap(ideal, fine, xy, pipe.map_linear_frac(fine_r), cv::INTER_LINEAR,
+                  cv::BORDER_CONSTANT, cv::Scalar::all(0));
+        cv::resize(fine, dst, r.size(), 0, 0, cv::INTER_AREA);
+      } else {
+        cv::remap(ideal, dst, xy, pipe.map_linear_frac(fine_r), cv::INTER_LINEAR,
+                  cv::BORDER_CONSTANT, cv::Scalar::all(0));
+      }
+      if (pipe.invalid_count > 0) dst.setTo(cv::Scalar::all(0), pipe.valid(r) == 0);
+    }
+  }
+  if (noise_table.empty()) return;
+  const std::int16_t* q = noise[index].data();
+  for (int v = r.y; v < r.y + r.height; ++v) {
+    std::uint8_t* p = image.ptr<std::uint8_t>(v) + 3 * r.x;
+    for (int k = 0; k < 3 * r.width; ++k, ++q)
+      p[k] = static_cast<std::uint8_t>(std::clamp(p[k] + *q, 0, 255));
+  }
 }
 
 models::DeviceStatus SimStereoCamera::grab(models::StereoFrame& frame) {
@@ -395,22 +523,40 @@ models::DeviceStatus SimStereoCamera::grab(models::StereoFrame& frame) {
     const Eigen::Isometry3d T_world_right = T_world_left * im.setup.true_rig.T_left_right;
     const size_t slots = im.ring.size();
     models::StereoFrame& slot = im.ring[static_cast<size_t>(im.renders % slots)];
-    models::DepthImage* depth_left = im.options.depth ? &slot.depth_left : nullptr;
+    const bool regions = !im.roi[0].empty() || !im.roi[1].empty();
+    // Depth is a whole-image product: not rendered while regions of interest are set.
+    models::DepthImage* depth_left = im.options.depth && !regions ? &slot.depth_left : nullptr;
+    const auto render = [&](int i, const Eigen::Isometry3d& T, models::Image& out,
+                            models::DepthImage* depth) {
+      return im.roi[i].empty() ? im.renderIdeal(i, T, out, depth) : im.renderRegion(i, T);
+    };
+    const auto post = [&](int i, models::Image& out, models::DepthImage* depth) {
+      if (im.roi[i].empty()) {
+        im.postProcess(i, out, depth);
+      } else {
+        im.postProcessRegion(i, out);
+      }
+    };
     // While OpenGL draws the right image, a second thread draws the left image's noise,
     // remaps and noises it, and draws the right image's noise. The draws stay in their
     // order (left then right), so the images do not depend on the overlap.
-    models::DeviceStatus status = im.renderIdeal(0, T_world_left, slot.left, depth_left);
+    models::DeviceStatus status = render(0, T_world_left, slot.left, depth_left);
     if (status != models::DeviceStatus::kOk) return status;
     std::future<void> left_post = std::async(std::launch::async, [&] {
       im.drawNoise(0);
-      im.postProcess(0, slot.left, depth_left);
+      post(0, slot.left, depth_left);
       im.drawNoise(1);
     });
-    status = im.renderIdeal(1, T_world_right, slot.right, nullptr);
+    status = render(1, T_world_right, slot.right, nullptr);
     left_post.get();  // rethrows what the left's post-processing threw
     if (status != models::DeviceStatus::kOk) return status;
-    im.postProcess(1, slot.right, nullptr);
-    if (!im.options.depth) {
+    post(1, slot.right, nullptr);
+    for (int i = 0; i < 2; ++i) {
+      const cv::Rect& r = im.roi[i];
+      slot.region[i] =
+          r.empty() ? models::PixelRegion{} : models::PixelRegion{r.x, r.y, r.width, r.height};
+    }
+    if (!depth_left) {
       slot.depth_left.depth_m.clear();
       slot.depth_left.width = slot.depth_left.height = 0;
       slot.depth_left.stamp_s = 0;

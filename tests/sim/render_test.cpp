@@ -650,3 +650,79 @@ TEST(Renderer, ViewAndInvalidInput) {
                    {plainSetup().believed_rig, plainSetup().true_rig, "no_such_frame", kIdentity}),
                std::invalid_argument);
 }
+
+// A region of interest reads out the region's pixels of the whole image: the window render
+// is the same rasterisation of the same pixels (an off-centre frustum over them) and the
+// maps over the region are the whole image's, shifted by an integer corner (sim_camera.hpp).
+// The only allowed difference is the GL pipeline's float rounding at another frustum,
+// which can move an MSAA sample across an edge: at most one of the 4 x 4 samples of a
+// pixel (2 x 2 supersampling, 4 MSAA samples each), i.e. 255 / 16 < 16 grey levels on an
+// edge pixel, and a mean far below 1. Outside the region the image is 0.
+TEST(SimStereoCamera, RegionOfInterestHoldsTheWholeImagesPixels) {
+  const Eigen::Isometry3d T_world_left = testCameraPose();
+  std::vector<Disc> discs = discGrid();
+  World world = World::fromMjcf(discScene(T_world_left, discs));
+  Renderer renderer(world, testOptions());
+  const lw::models::Distortion lens = mildLens();
+  const PinholeCamera cam(640, 480, 610.0, 590.0, 322.4, 236.9, lens);
+  Eigen::Isometry3d T_left_right = Eigen::Isometry3d::Identity();
+  T_left_right.translation() = Eigen::Vector3d(0.06, 0.0, 0.0);
+  const lw::models::StereoRig rig{cam, cam, T_left_right};
+  lw::sim::SimStereoCamera camera(world, renderer, {rig, rig, "cam", kIdentity});
+  lw::models::StereoFrame whole, part;
+  ASSERT_EQ(camera.grab(whole), lw::models::DeviceStatus::kOk) << camera.lastError();
+  EXPECT_TRUE(whole.region[0].empty());
+  const lw::models::PixelRegion left{200, 150, 96, 80}, right{0, 400, 64, 80};
+  ASSERT_EQ(camera.setRegionsOfInterest(left, right), lw::models::DeviceStatus::kOk);
+  ASSERT_EQ(camera.grab(part), lw::models::DeviceStatus::kOk) << camera.lastError();
+  const lw::models::PixelRegion regions[2] = {left, right};
+  const lw::models::Image* a[2] = {&whole.left, &whole.right};
+  const lw::models::Image* b[2] = {&part.left, &part.right};
+  for (int c = 0; c < 2; ++c) {
+    const lw::models::PixelRegion& r = regions[c];
+    EXPECT_EQ(part.region[c].x, r.x);
+    EXPECT_EQ(part.region[c].width, r.width);
+    ASSERT_EQ(b[c]->width, 640);
+    ASSERT_EQ(b[c]->height, 480);
+    int max_diff = 0, outside_nonzero = 0;
+    double sum = 0;
+    for (int v = 0; v < 480; ++v) {
+      for (int u = 0; u < 640; ++u) {
+        const bool in = u >= r.x && u < r.x + r.width && v >= r.y && v < r.y + r.height;
+        for (int k = 0; k < 3; ++k) {
+          const size_t i = (size_t(v) * 640 + u) * 3 + k;
+          if (!in) {
+            outside_nonzero += b[c]->data[i] != 0;
+            continue;
+          }
+          const int d = std::abs(int(a[c]->data[i]) - int(b[c]->data[i]));
+          max_diff = std::max(max_diff, d);
+          sum += d;
+        }
+      }
+    }
+    EXPECT_EQ(outside_nonzero, 0) << "camera " << c;
+    EXPECT_LT(max_diff, 16) << "camera " << c;
+    EXPECT_LT(sum / (3.0 * r.width * r.height), 0.05) << "camera " << c;
+  }
+  // Whole images again.
+  ASSERT_EQ(camera.setRegionsOfInterest({}, {}), lw::models::DeviceStatus::kOk);
+  lw::models::StereoFrame again;
+  ASSERT_EQ(camera.grab(again), lw::models::DeviceStatus::kOk);
+  EXPECT_EQ(again.left.data, whole.left.data);
+}
+
+TEST(SimStereoCamera, RegionOutsideTheImageIsRefusedNamingIt) {
+  const Eigen::Isometry3d T_world_left = testCameraPose();
+  std::vector<Disc> discs = discGrid();
+  World world = World::fromMjcf(discScene(T_world_left, discs));
+  Renderer renderer(world, testOptions());
+  const PinholeCamera cam(640, 480, 600, 600, 319.5, 239.5);
+  const lw::models::StereoRig rig{cam, cam, kIdentity};
+  lw::sim::SimStereoCamera camera(world, renderer, {rig, rig, "cam", kIdentity});
+  EXPECT_EQ(camera.setRegionsOfInterest({}, {600, 10, 64, 64}),
+            lw::models::DeviceStatus::kInvalidInput);
+  EXPECT_EQ(camera.lastError(),
+            "SimStereoCamera: the right region of interest 64 x 64 at (600, 10) is not inside "
+            "the 640 x 480 image");
+}

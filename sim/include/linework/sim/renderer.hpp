@@ -136,6 +136,15 @@ class Renderer {
                              const Eigen::Isometry3d& T_world_cam, models::Image& rgb,
                              models::DepthImage* depth = nullptr);
 
+  /// A window of a square-pixel ideal pinhole image: what renderPinhole gives for a
+  /// camera of focal f_px and principal point (cx_px, cy_px), width_px x height_px, but
+  /// without PinholeCamera's principal-point range: a window's principal point may lie
+  /// far outside it (the off-centre frustum is the same math). No depth. kInvalidInput
+  /// for f_px <= 0, a non-finite principal point or pose, or a size outside the limit.
+  RenderStatus renderWindow(const World& world, double f_px, double cx_px, double cy_px,
+                            int width_px, int height_px, const Eigen::Isometry3d& T_world_cam,
+                            models::Image& rgb);
+
   /// A free viewpoint for people (the CG display): eye and look-at in world, z up
   /// (the image's up is the world's +z projected; when looking straight up or down,
   /// world +x is up in the image). Square pixels, principal point at the image centre.

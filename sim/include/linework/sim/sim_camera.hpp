@@ -59,6 +59,16 @@
 // platform build). grab() draws the left image's noise and post-processes it on a second
 // thread while OpenGL renders the right image; the order of the draws does not change.
 //
+// Regions of interest (setRegionsOfInterest): a region's output pixels sample a known box
+// of the ideal render (the map above), so only that box is rendered, through a camera with
+// the render's focal length and its principal point moved by the box's corner (the
+// renderer's off-centre frustum draws exactly that sub-image), and the maps over the region,
+// shifted by the corner, resample it. The region's pixels are therefore those of the whole
+// image up to the GL pipeline's float rounding at the new frustum (tests/sim/sim_camera_test
+// compares them); the rest of the image is 0 and StereoFrame::region says which pixels hold
+// data. Noise is drawn for the region's pixels only, in the same order. Depth is not
+// rendered while a region is set.
+//
 // Latency: with latency_frames = N, grab() renders the world as it is now and returns
 // the frame rendered N grabs ago; during the first N grabs there is no such frame and
 // grab() returns kNoData (outputs unchanged). A frame's stamps are the simulation time
@@ -128,6 +138,10 @@ class SimStereoCamera final : public models::StereoCamera {
   /// lastError()).
   models::DeviceStatus grab(models::StereoFrame& frame) override;
   std::string lastError() const override;
+  /// Regions of interest (file comment, "Regions of interest"); kInvalidInput with
+  /// lastError() naming the camera and the region when one is not inside its image.
+  models::DeviceStatus setRegionsOfInterest(const models::PixelRegion& left,
+                                            const models::PixelRegion& right) override;
 
   /// The rig that is rendered.
   const models::StereoRig& trueRig() const;

@@ -34,6 +34,19 @@ struct DepthImage {
   double stamp_s = 0.0;
 };
 
+/// A rectangle of raw image pixels: columns x .. x + width - 1, rows y .. y + height - 1.
+/// Empty (width or height 0) means the whole image where a region is asked for.
+struct PixelRegion {
+  int x = 0;
+  int y = 0;
+  int width = 0;
+  int height = 0;
+
+  bool empty() const { return width <= 0 || height <= 0; }
+  /// The whole image of a camera `width_px` x `height_px`.
+  static PixelRegion whole(int width_px, int height_px) { return {0, 0, width_px, height_px}; }
+};
+
 /// One synchronised exposure of a stereo pair. Depth is optional (empty when the
 /// source has none); when present it is registered to the left image.
 struct StereoFrame {
@@ -44,6 +57,10 @@ struct StereoFrame {
   double stamp_s = 0.0;  ///< Exposure time on the hardware's clock.
   /// The Robot DB frame of the left camera ("stereo_left"); "" when the source does not say.
   std::string frame_id;
+  /// The pixels that were read out of each image (0 left, 1 right): the regions of
+  /// interest set when the frame was exposed; empty means the whole image. The images
+  /// always have the camera's full size; pixels outside the regions are 0.
+  PixelRegion region[2];
 };
 
 class Camera {
@@ -63,6 +80,17 @@ class StereoCamera {
   /// The newest frame. kEndOfStream: a recording has no more frames.
   virtual DeviceStatus grab(StereoFrame& frame) = 0;
   virtual std::string lastError() const = 0;
+  /// Reads out only these regions of the following exposures (a GigE Vision camera's
+  /// OffsetX/OffsetY/Width/Height, a renderer's sub-image): a visual servo reads a few
+  /// windows at the camera rate. Two empty regions: whole images again. kInvalidInput
+  /// (nothing changed) for a region not inside its image; kUnsupported: this camera
+  /// always delivers whole images, which is correct, only slower (frames say which
+  /// pixels they hold in StereoFrame::region).
+  virtual DeviceStatus setRegionsOfInterest(const PixelRegion& left, const PixelRegion& right) {
+    (void)left;
+    (void)right;
+    return DeviceStatus::kUnsupported;
+  }
 };
 
 }  // namespace linework::models

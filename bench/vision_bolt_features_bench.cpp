@@ -1,0 +1,169 @@
+// The held bolt measured in rendered stereo images (vision/bolt_features.hpp) against the
+// simulation's truth, at the start of MoveVF in the InsertBolt scene:
+//   for each seeded perturbation draw (sim/perturbations/default.yaml unless given), MoveP
+//   takes the bolt to 4 cm before the hole as the believed models place it, then F frames
+//   are grabbed (regions of interest, the default noise and latency) while the arm holds;
+//   vision::StereoBoltFeatures measures them from the believed kinematics' prediction.
+// Printed: the tip's and the tail point's pixel error against the TRUE pixels
+// (sim::SimBoltFeatures::truePixels, the true points through the true cameras) per image,
+// p50 / p95 / max; the rate of lost frames and their reasons; and the cost per stereo
+// pair of the measurement alone (measureBolt) and of the windowed render, beside a whole
+// rendered pair (the anchor: what a servo reading whole images pays).
+//
+//   build/.../bench/vision_bolt_features_bench [trials=20] [first_seed=1] [frames=20]
+//       [perturbation.yaml]
+// Run from the source tree.
+#include <chrono>
+#include <cstdio>
+#include <cstdlib>
+#include <map>
+#include <string>
+#include <vector>
+
+#include <linework/models/kinematics.hpp>
+#include <linework/sim/renderer.hpp>
+#include <linework/sim/sim_camera.hpp>
+#include <linework/vision/bolt_features.hpp>
+
+#include "stats.hpp"
+#include "support/movevf_rig.hpp"
+
+using namespace linework;
+using Clock = std::chrono::steady_clock;
+
+namespace {
+
+double ms(Clock::duration d) { return 1e3 * std::chrono::duration<double>(d).count(); }
+
+void print(const char* what, const std::vector<double>& v) {
+  std::printf("  %-26s p50 %.3f  p95 %.3f  max %.3f px  (%zu)\n", what, bench::quantile(v, 0.5),
+              bench::quantile(v, 0.95), bench::quantile(v, 1.0), v.size());
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  const int trials = argc > 1 ? std::atoi(argv[1]) : 20;
+  const std::uint64_t first = argc > 2 ? std::stoull(argv[2]) : 1;
+  const int frames = argc > 3 ? std::atoi(argv[3]) : 20;
+  const std::string spec = argc > 4 ? argv[4] : "sim/perturbations/default.yaml";
+  const auto sc = apps::vf::loadScenario("models/robots/lw6_boom/robot.yaml",
+                                         "models/scenes/pole_crossarm/environment.yaml", spec);
+  const vision::BoltShape shape = vision::BoltShape::fromRobot(sc.robot);
+  std::vector<double> err[2][2];  // [camera][tip, tail]
+  std::vector<double> t_measure, t_grab_roi, t_grab_full;
+  std::map<std::string, int> lost_reasons;
+  int measured = 0, lost = 0, setups_failed = 0;
+  for (int k = 0; k < trials; ++k) {
+    const std::uint64_t seed = first + std::uint64_t(k);
+    const sim::Perturbation p = sim::drawPerturbation(*sc.spec, seed, sc.robot, sc.scene);
+    sim::World world = sim::World::build(
+        sim::perturbRobot(sc.robot, p), sim::perturbEnvironment(sc.scene, p), sim::worldOptions(p));
+    const sim::SimStereoCameraSetup setup = sim::simCameraSetup(sc.rig, p, sc.robot.stereo->frame);
+    const sim::HoleMeasurement hole = sim::measureHoleForServo(world, setup, sc.hole, {});
+    const models::Kinematics kin(sc.robot);
+    const Eigen::VectorXd q_platform = kin.platformPositions(sc.robot.state);
+    const Eigen::Isometry3d T_world_left =
+        kin.fkWorld(q_platform, Eigen::VectorXd::Zero(kin.armDof()), sc.robot.stereo->frame);
+    servo::ArmController controller(sc.robot, world.arm());
+    const servo::MoveP move_p(sc.robot, sc.scene);
+    servo::MovePRequest mp;
+    mp.instruction_frame = "world";
+    mp.robot_frame = "bolt_tip";
+    mp.motion = {5.0, 10.0, 100.0};
+    mp.q_platform = q_platform;
+    mp.free_roll.enabled = true;
+    mp.T_frame_target = T_world_left * hole.T_left_hole * servo::approachPose(0.04);
+    const servo::MovePPlan plan = move_p.plan(mp, controller);
+    if (!hole.ok || !plan.ok() || move_p.execute(plan, controller, [&] {
+                                          world.step(10);
+                                          return true;
+                                        }).status != servo::MovePStatus::kDone) {
+      ++setups_failed;
+      continue;
+    }
+    sim::RendererOptions ro;
+    ro.max_width_px = ro.max_height_px = 2048;
+    sim::Renderer renderer(world, ro);
+    sim::SimStereoCameraOptions base;
+    base.seed = seed;
+    sim::SimStereoCamera camera(world, renderer, setup, sim::simCameraOptions(p, base));
+    sim::SimBoltFeaturesOptions fo;
+    fo.pixel_sigma_px = 0;
+    fo.latency_frames = 0;
+    sim::SimBoltFeatures truth(world, setup, fo);
+    const vision::StereoBoltFeatures::Predict predict = [&](Eigen::Isometry3d& T, std::string&) {
+      models::ArmState s;
+      world.arm().read(s);
+      T = kin.fkWorld(q_platform, s.position, sc.robot.stereo->frame).inverse() *
+          kin.fkWorld(q_platform, s.position, "bolt_tip");
+      return true;
+    };
+    vision::StereoBoltFeatures source(camera, sc.rig, shape, predict);
+    if (k == 0) {  // the anchor: a whole rendered pair
+      models::StereoFrame whole;
+      for (int i = 0; i < 3; ++i) {
+        const auto a = Clock::now();
+        camera.grab(whole);
+        t_grab_full.push_back(ms(Clock::now() - a));
+      }
+    }
+    source.start();
+    vision::BoltImagePoints truth_before;  // latency: a frame shows the world one grab ago
+    truth.truePixels(truth_before);
+    for (int f = 0; f < frames; ++f) {
+      vision::BoltImagePoints tp;
+      truth.truePixels(tp);
+      vision::BoltImagePoints points;
+      const auto a = Clock::now();
+      const models::DeviceStatus st = source.measure(points);
+      const double total = ms(Clock::now() - a);
+      world.step(25);
+      if (st == models::DeviceStatus::kNoData && source.lastMeasurement().message.empty())
+        continue;  // the latency pipeline filling
+      if (st != models::DeviceStatus::kOk) {
+        ++lost;
+        const std::string why = source.lastError();  // grouped by the text before a number
+        ++lost_reasons[why.substr(0, why.find_first_of("0123456789"))];
+        continue;
+      }
+      ++measured;
+      t_grab_roi.push_back(total);
+      for (int c = 0; c < 2; ++c) {
+        err[c][0].push_back((points.tip_px[c] - tp.tip_px[c]).norm());
+        err[c][1].push_back((points.tail_px[c] - tp.tail_px[c]).norm());
+      }
+    }
+    // measureBolt alone on a fresh frame at the held pose.
+    models::StereoFrame frame;
+    camera.setRegionsOfInterest({}, {});
+    for (int i = 0; i < 3 && camera.grab(frame) != models::DeviceStatus::kOk; ++i) {
+    }
+    Eigen::Isometry3d T;
+    std::string why;
+    predict(T, why);
+    const vision::BoltMeasurement m0 = vision::measureBolt(frame, sc.rig, T, shape, 0.05);
+    Eigen::Isometry3d T_start = T;
+    if (m0.ok()) T_start.translation() = m0.tip_left_m;
+    for (int i = 0; i < 5; ++i) {
+      const auto a = Clock::now();
+      (void)vision::measureBolt(frame, sc.rig, T_start, shape, 0.05);
+      t_measure.push_back(ms(Clock::now() - a));
+    }
+  }
+  std::printf("vision_bolt_features_bench: %d trials from seed %llu, %d frames each (%s)\n", trials,
+              static_cast<unsigned long long>(first), frames, spec.c_str());
+  std::printf("  set-ups failed (MoveP): %d\n", setups_failed);
+  std::printf("  frames measured %d, lost %d (%.2f %%)\n", measured, lost,
+              100.0 * lost / std::max(1, measured + lost));
+  for (const auto& [why, n] : lost_reasons) std::printf("    lost %4d: %s\n", n, why.c_str());
+  print("left tip |err|", err[0][0]);
+  print("left tail |err|", err[0][1]);
+  print("right tip |err|", err[1][0]);
+  print("right tail |err|", err[1][1]);
+  std::printf("  measureBolt per stereo pair: median %.3f ms (one core)\n",
+              bench::quantile(t_measure, 0.5));
+  std::printf("  windowed grab + measure per frame: median %.2f ms; whole pair grab %.2f ms\n",
+              bench::quantile(t_grab_roi, 0.5), bench::quantile(t_grab_full, 0.5));
+  return 0;
+}

@@ -1,0 +1,166 @@
+// vision/bolt_features.hpp: the held bolt measured in a synthetic stereo pair whose
+// silhouette is computed exactly (ray against the chamfered cylinder, 4 x 4 samples per
+// pixel), option and input validation by their texts, and lost frames as statuses.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <random>
+
+#include <linework/vision/bolt_features.hpp>
+
+namespace lw = linework;
+using lw::vision::BoltMeasureStatus;
+
+namespace {
+
+const lw::vision::BoltShape kShape{0.008, 0.0015};
+
+lw::models::StereoRig testRig() {
+  const lw::models::PinholeCamera cam(640, 480, 554.0, 554.0, 319.5, 239.5);
+  Eigen::Isometry3d T_left_right = Eigen::Isometry3d::Identity();
+  T_left_right.translation() = Eigen::Vector3d(0.3, 0, 0);
+  return {cam, cam, T_left_right};
+}
+
+/// The bolt 1.5 m in front of the rig, its axis tilted across the image and in depth.
+Eigen::Isometry3d boltPose() {
+  Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
+  T.linear() = (Eigen::AngleAxisd(0.8, Eigen::Vector3d::UnitZ()) *
+                Eigen::AngleAxisd(1.1, Eigen::Vector3d::UnitY()))
+                   .toRotationMatrix();
+  T.translation() = Eigen::Vector3d(0.15, 0.02, 1.5);
+  return T;
+}
+
+/// Does the ray x = s * r (camera frame) hit the bolt (tip frame T_cam_tip, the shank from
+/// z = -length to -chamfer at radius R, the chamfer's cone up to the tip face at R - c)?
+bool hits(const Eigen::Vector3d& r, const Eigen::Isometry3d& T_cam_tip, double length_m) {
+  const Eigen::Isometry3d T_tip_cam = T_cam_tip.inverse();
+  const Eigen::Vector3d o = T_tip_cam.translation(), d = T_tip_cam.linear() * r;
+  // Sample the ray where it crosses the bolt's bounding cylinder's length.
+  const double R = kShape.shank_radius_m, c = kShape.chamfer_m;
+  const double s_mid = -(o.head<2>().dot(d.head<2>())) / d.head<2>().squaredNorm();
+  for (int i = -200; i <= 200; ++i) {
+    const double s = s_mid + i * 1e-4;
+    const Eigen::Vector3d p = o + s * d;
+    if (p.z() > 0 || p.z() < -length_m) continue;
+    const double profile = p.z() > -c ? R - c - p.z() : R;  // 45 deg: R at -c, R - c at 0
+    if (p.head<2>().norm() <= profile) return true;
+  }
+  return false;
+}
+
+/// Grey 90 background, bolt 170, 4 x 4 samples per pixel, Gaussian noise sigma.
+lw::models::Image renderBolt(const lw::models::PinholeCamera& cam,
+                             const Eigen::Isometry3d& T_cam_tip, double noise_sigma,
+                             std::mt19937_64& rng) {
+  lw::models::Image im;
+  im.width = cam.width();
+  im.height = cam.height();
+  im.channels = 1;
+  im.data.assign(size_t(im.width) * im.height, 90);
+  const Eigen::Vector2d tip = *cam.project(T_cam_tip.translation());
+  std::normal_distribution<double> n(0.0, noise_sigma);
+  for (int v = int(tip.y()) - 40; v <= int(tip.y()) + 40; ++v) {
+    for (int u = int(tip.x()) - 40; u <= int(tip.x()) + 40; ++u) {
+      int covered = 0;
+      for (int a = 0; a < 4; ++a)
+        for (int b = 0; b < 4; ++b) {
+          const Eigen::Vector3d r((u - 0.375 + 0.25 * a - cam.cx()) / cam.fx(),
+                                  (v - 0.375 + 0.25 * b - cam.cy()) / cam.fy(), 1.0);
+          covered += hits(r, T_cam_tip, 0.06);
+        }
+      const double g = 90 + 80.0 * covered / 16.0 + (noise_sigma > 0 ? n(rng) : 0.0);
+      im.data[size_t(v) * im.width + u] = std::uint8_t(std::clamp(std::lround(g), 0L, 255L));
+    }
+  }
+  return im;
+}
+
+lw::models::StereoFrame renderPair(const Eigen::Isometry3d& T_left_tip, double noise_sigma,
+                                   std::uint64_t seed = 1) {
+  const lw::models::StereoRig rig = testRig();
+  std::mt19937_64 rng(seed);
+  lw::models::StereoFrame f;
+  f.left = renderBolt(rig.left, T_left_tip, noise_sigma, rng);
+  f.right = renderBolt(rig.right, rig.T_right_left() * T_left_tip, noise_sigma, rng);
+  return f;
+}
+
+}  // namespace
+
+// The measured points against the true projection, from a prediction 3 mm and 1 deg off.
+// Error budget per coordinate: the 4 x 4 coverage quantises an edge to 1/32 px; the
+// parabola through gradient samples 0.25 px apart biases a peak by at most h / 4 = 0.06
+// px; the two edges average into the axis and the tip's end offset is computed exactly at
+// the (1 deg off) predicted pose (its change with 1 deg is ~0.02 px): 0.15 px for the tip.
+// The tail point lies 50 mm (about 2.5 shank lengths used) behind: the direction error
+// of lines fitted over the used ~9 px, 0.1 px at their ends, grows to ~0.3 px there.
+TEST(BoltFeatures, SyntheticBoltIsMeasuredWithinTheBudget) {
+  const lw::models::StereoRig rig = testRig();
+  const Eigen::Isometry3d T_true = boltPose();
+  const lw::models::StereoFrame frame = renderPair(T_true, 0.0);
+  Eigen::Isometry3d T_pred = T_true;
+  T_pred.translation() += Eigen::Vector3d(0.003, -0.002, 0.001);
+  T_pred.linear() = Eigen::AngleAxisd(M_PI / 180, Eigen::Vector3d::UnitX()) * T_pred.linear();
+  const lw::vision::BoltMeasurement m = lw::vision::measureBolt(frame, rig, T_pred, kShape, 0.05);
+  ASSERT_TRUE(m.ok()) << m.message;
+  const Eigen::Vector3d tail = T_true * Eigen::Vector3d(0, 0, -0.05);
+  const Eigen::Isometry3d T_rl = rig.T_right_left();
+  const Eigen::Vector2d true_tip[2] = {*rig.left.project(T_true.translation()),
+                                       *rig.right.project(T_rl * T_true.translation())};
+  const Eigen::Vector2d true_tail[2] = {*rig.left.project(tail), *rig.right.project(T_rl * tail)};
+  for (int c = 0; c < 2; ++c) {
+    EXPECT_LT((m.points.tip_px[c] - true_tip[c]).norm(), 0.15) << "camera " << c;
+    EXPECT_LT((m.points.tail_px[c] - true_tail[c]).norm(), 0.3) << "camera " << c;
+    EXPECT_NEAR(m.fit[c].width_px, 2 * 0.008 * 554.0 / 1.5, 0.3) << "camera " << c;
+  }
+  // The axis in 3-D: within the tail's pixel budget over 50 mm at 1.5 m (0.3 px = 0.8 mm).
+  EXPECT_LT(std::acos(std::min(1.0, m.axis_left.dot(T_true.linear().col(2)))), 0.0008 / 0.05);
+}
+
+TEST(BoltFeatures, NoBoltNearThePredictionIsNotFound) {
+  const lw::models::StereoRig rig = testRig();
+  lw::models::StereoFrame frame = renderPair(boltPose(), 0.0);
+  Eigen::Isometry3d far = boltPose();
+  far.translation() += Eigen::Vector3d(0.0, 0.12, 0.0);  // 44 px below: nothing there
+  const lw::vision::BoltMeasurement m = lw::vision::measureBolt(frame, rig, far, kShape, 0.05);
+  EXPECT_EQ(m.status, BoltMeasureStatus::kNotFound);
+  EXPECT_EQ(m.message.rfind("bolt, left image: no bolt within 6 px of the prediction", 0), 0u)
+      << m.message;
+}
+
+TEST(BoltFeatures, BadInputIsRefusedWithTheReason) {
+  const lw::models::StereoRig rig = testRig();
+  lw::models::StereoFrame frame = renderPair(boltPose(), 0.0);
+  frame.right.width = 320;
+  lw::vision::BoltMeasurement m = lw::vision::measureBolt(frame, rig, boltPose(), kShape, 0.05);
+  EXPECT_EQ(m.status, BoltMeasureStatus::kInvalidInput);
+  EXPECT_EQ(m.message, "bolt: the right image is 320 x 480 x 1, the rig's camera is 640 x 480");
+  lw::vision::BoltMeasureOptions o;
+  o.width_tolerance = 1.5;
+  EXPECT_EQ(o.validate(), "BoltMeasureOptions: width_tolerance must be in (0, 1), got 1.50");
+  m = lw::vision::measureBolt(renderPair(boltPose(), 0.0), rig, boltPose(), kShape, 0.05, o);
+  EXPECT_EQ(m.status, BoltMeasureStatus::kInvalidInput);
+  Eigen::Isometry3d behind = boltPose();
+  behind.translation().z() = -1.0;
+  m = lw::vision::measureBolt(renderPair(boltPose(), 0.0), rig, behind, kShape, 0.05);
+  EXPECT_EQ(m.message,
+            "bolt: the predicted bolt is not in front of the left camera, or is seen end-on");
+}
+
+TEST(BoltFeatures, ShapeComesFromTheRobotsHeldObject) {
+  lw::models::RobotModel robot;
+  robot.name = "r";
+  try {
+    (void)lw::vision::BoltShape::fromRobot(robot);
+    FAIL() << "no held object accepted";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_STREQ(e.what(), "robot r: tool.held_object is missing");
+  }
+  robot.tool.held_object =
+      lw::models::HeldObjectSpec{"bolt", "M16", "bolt", "bolt_tip", 0.016, 0.06, 0.0015};
+  const lw::vision::BoltShape s = lw::vision::BoltShape::fromRobot(robot);
+  EXPECT_DOUBLE_EQ(s.shank_radius_m, 0.008);
+  EXPECT_DOUBLE_EQ(s.chamfer_m, 0.0015);
+}

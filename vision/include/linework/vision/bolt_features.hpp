@@ -1,0 +1,184 @@
+// The held bolt measured in a stereo pair: its tip and a second point on its axis, for
+// visual servoing (servo/move_vf.hpp), from the images and the bolt's known shape.
+//
+// ## What is fitted (measureBolt, one stereo frame)
+//
+// The bolt is a cylinder of radius r (HeldObjectSpec::shank_diameter_m / 2) ending in a
+// 45 deg chamfer of axial length c, so its tip face has radius r - c. A predicted pose
+// T_left_tip (z along the axis, out of the tip; from the arm's believed kinematics, and in
+// a stream from the last measurement moved by the arm's own commanded motion) gives in
+// each image the projected tip p, the unit direction d of the projected axis (tail to tip),
+// its normal n, and the scale k = f / Z (px per m at the tip).
+//
+//  1. Search. Only the visible_length_m of the shank behind the tip is used (the fingers
+//     clamp the head and can hide the rest). The image gradient g (Sobel, grey levels per
+//     px) is sampled bilinearly. For every offset o of the predicted silhouette, within
+//     +-search_px across the axis and +-3 px along it (1 px grid, then 0.25 px), the
+//     score is the mean over 1 px sections of the weaker of |g . n| on the two predicted
+//     silhouette edges (the axis +- k r; a lone straight edge of the background scores on
+//     one only), plus a quarter of the mean |g . d| across the predicted end, times the
+//     prior exp(-|o|^2 / (2 s^2)), s = max(2, 0.6 search_px) px: the gripper's fingers are
+//     bars parallel to the bolt a few shank widths away and must not win on contrast
+//     alone. Along the axis the edges say nothing, and a tip in front of a surface of its
+//     own grey has no end contrast, so the along-axis search is short and step 3 finds
+//     the end. A best score under min_contrast is "not found".
+//  2. Edges. Cross-sections every 0.5 px along the shank from beyond the chamfer give, on
+//     each side, the sub-pixel peak of |g . n| within +-1.5 px of the predicted edge
+//     (a parabola through the best sample and its neighbours, 0.25 px apart). Each side's
+//     points are fitted with a line t = a + b s in the (d, n) frame, by least squares with
+//     one pass rejecting residuals above max(3 rms, 0.3 px). The axis is the mid-line of
+//     the two; the shank's width at the middle section must be within width_tolerance
+//     of 2 k r (a background edge paired with one silhouette edge has another width).
+//     The axis' standard error across the line is sqrt(var_+ / n_+ + var_- / n_-) / 2.
+//  3. End. Along the fitted axis the peak of |g . d| (averaged over three lines at 0 and
+//     +-0.4 k r across) from 3 px before to 2 px beyond the searched end (behind the
+//     shank are the fingers, whose edge must not be taken) is the silhouette's end; under
+//     min_contrast the end is not seen in this image (a tip in front of a surface of its
+//     own grey) and the stereo step uses the other image's. The
+//     tip centre is behind it by the extent of the tip's outline along d, computed by
+//     projecting the tip face's rim (radius r - c) and the chamfer's base (r, at -c) at the
+//     predicted pose: a disc seen at an angle is an ellipse, and its far rim, not its
+//     centre, ends the silhouette.
+//  4. Stereo. Each image's axis line back-projects (believed cameras, undistorted) to a
+//     plane through that camera's centre; the two planes meet in the 3-D axis (direction
+//     signed like the prediction's z). Planes within min_plane_angle_rad of each other
+//     (the axis along the epipolar lines) do not fix it: kDegenerate. Each image's tip
+//     ray meets the axis at its closest point; the two are averaged (they must agree within
+//     max_tip_disagreement_m), or the one image's that saw its end is taken; neither: the
+//     frame is kImplausible. Tip T and tail B = T - b a (b the source's tail offset) are
+//     projected back into both believed cameras, distortion included: raw pixels that are
+//     consistent with the believed rig by construction.
+//
+// Failures are statuses with a message naming the camera and the check, never a point:
+// kNotFound (no bar near the prediction), kImplausible (too few edge points, residuals,
+// width, tips that disagree, a measurement farther than max_prediction_error_m from the
+// prediction), kDegenerate (above), kInvalidInput (images that are not the rig's size,
+// a prediction behind a camera).
+//
+// Accuracy and cost against the simulation's truth: bench/vision_bolt_features_bench.cpp
+// (figures in the README).
+#pragma once
+
+#include <Eigen/Geometry>
+#include <functional>
+#include <memory>
+#include <string>
+#include <string_view>
+
+#include <linework/models/camera.hpp>
+#include <linework/models/hardware/stereo_camera.hpp>
+#include <linework/models/robot.hpp>
+#include <linework/vision/servo_features.hpp>
+
+namespace linework::vision {
+
+/// The bolt's shape, from the Robot DB's held object.
+struct BoltShape {
+  double shank_radius_m = 0.008;
+  double chamfer_m = 0.0015;
+  /// From the Robot DB; throws std::invalid_argument naming the field when the held
+  /// object is missing or not a bolt with a positive diameter.
+  static BoltShape fromRobot(const models::RobotModel& robot);
+};
+
+struct BoltMeasureOptions {
+  double search_px = 6.0;          ///< Half-size of the search around the prediction, > 0.
+  double visible_length_m = 0.04;  ///< Shank behind the tip that is used, > 0.
+  double min_contrast = 4.0;       ///< Grey levels per px of edge, >= 0.
+  int min_edge_points = 6;         ///< Per side, >= 3.
+  double max_edge_rms_px = 0.35;   ///< Line fit residual, > 0.
+  double width_tolerance = 0.3;    ///< Relative, in (0, 1).
+  double min_plane_angle_rad = 0.05;
+  double max_tip_disagreement_m = 0.004;
+  double max_prediction_error_m = 0.06;
+  std::string validate() const;  ///< Empty when usable, else the reason.
+};
+
+enum class BoltMeasureStatus { kOk, kNotFound, kImplausible, kDegenerate, kInvalidInput };
+std::string_view toString(BoltMeasureStatus status);
+
+/// One image's fit (raw pixels).
+struct BoltImageFit {
+  Eigen::Vector2d axis_point_px = Eigen::Vector2d::Zero();  ///< On the axis, at the tip.
+  Eigen::Vector2d axis_dir = Eigen::Vector2d::UnitX();      ///< Tail to tip.
+  Eigen::Vector2d end_px = Eigen::Vector2d::Zero();         ///< The silhouette's end.
+  Eigen::Vector2d tip_px = Eigen::Vector2d::Zero();         ///< The tip face's centre.
+  double width_px = 0.0;
+  double edge_rms_px = 0.0;
+  double axis_sigma_px = 0.0;  ///< Standard error of the axis across it.
+  int edge_points = 0;         ///< Both sides, after rejection.
+  /// The silhouette's end had contrast; false: tip_px is the prediction's, moved across.
+  bool end_seen = false;
+};
+
+struct BoltMeasurement {
+  BoltMeasureStatus status = BoltMeasureStatus::kInvalidInput;
+  std::string message;  ///< Why not kOk, naming the camera and the check.
+  BoltImagePoints points;
+  Eigen::Vector3d tip_left_m = Eigen::Vector3d::Zero();  ///< Believed left camera frame.
+  Eigen::Vector3d axis_left = Eigen::Vector3d::UnitZ();  ///< Unit, out of the tip.
+  BoltImageFit fit[2];
+  bool ok() const { return status == BoltMeasureStatus::kOk; }
+};
+
+/// The file comment's steps 1-4 on one frame. `T_left_tip_predicted` in the believed left
+/// camera frame; `tail_offset_m` > 0 is b. Never throws for bad images or poses (statuses).
+BoltMeasurement measureBolt(const models::StereoFrame& frame, const models::StereoRig& rig,
+                            const Eigen::Isometry3d& T_left_tip_predicted, const BoltShape& shape,
+                            double tail_offset_m, const BoltMeasureOptions& options = {});
+
+/// The pixel box (raw, both images) that measureBolt reads for this prediction, with
+/// `margin_px` around the shank's projected outline; clipped to the images.
+void boltRegions(const models::StereoRig& rig, const Eigen::Isometry3d& T_left_tip_predicted,
+                 const BoltShape& shape, const BoltMeasureOptions& options, double margin_px,
+                 models::PixelRegion regions[2]);
+
+struct StereoBoltFeaturesOptions {
+  BoltMeasureOptions measure;
+  double tail_offset_m = 0.05;    ///< > 0.
+  double acquire_search_px = 14;  ///< The search of the first frame and after a loss.
+  double region_margin_px = 10;   ///< Regions of interest around the predicted bolt.
+  std::string validate() const;
+};
+
+/// The bolt measured in the images of a stereo camera, frame by frame, as a
+/// ServoFeatureSource ("images"). `predict` gives the bolt's pose from the arm's
+/// believed kinematics now (false with a reason when it cannot); the source keeps the
+/// correction C = T_measured T_predicted^-1 of its last good frame and predicts the next
+/// one as C * predict(): the arm's own motion is fed forward, the kinematic and mount
+/// error is what the images measured. A frame that fails measureBolt is kNoData with the
+/// reason in lastError(); after one the next search is acquire_search_px wide again. The
+/// camera's regions of interest follow the prediction (cameras without them give whole
+/// frames); stop() gives the camera its whole images back.
+class StereoBoltFeatures final : public ServoFeatureSource {
+ public:
+  using Predict = std::function<bool(Eigen::Isometry3d& T_left_tip, std::string& why)>;
+  /// Throws std::invalid_argument for invalid options. `camera` must outlive this.
+  StereoBoltFeatures(models::StereoCamera& camera, models::StereoRig rig, BoltShape shape,
+                     Predict predict, const StereoBoltFeaturesOptions& options = {});
+  ~StereoBoltFeatures() override;
+
+  double tailOffset_m() const override { return options_.tail_offset_m; }
+  models::DeviceStatus start() override;
+  models::DeviceStatus measure(BoltImagePoints& points) override;
+  std::string sourceName() const override { return "images"; }
+  std::string lastError() const override { return last_error_; }
+  /// Whole images again (the regions of interest cleared).
+  void stop();
+  /// The last frame's full result (for benchmarks and recordings).
+  const BoltMeasurement& lastMeasurement() const { return last_; }
+
+ private:
+  models::StereoCamera& camera_;
+  models::StereoRig rig_;
+  BoltShape shape_;
+  Predict predict_;
+  StereoBoltFeaturesOptions options_;
+  Eigen::Isometry3d correction_ = Eigen::Isometry3d::Identity();
+  bool acquired_ = false;
+  BoltMeasurement last_;
+  std::string last_error_;
+  void setRegions(const Eigen::Isometry3d& T_left_tip);
+};
+
+}  // namespace linework::vision

@@ -1,0 +1,553 @@
+// The held bolt in a stereo pair (bolt_features.hpp has the steps and their math).
+#include <algorithm>
+#include <cmath>
+#include <opencv2/core.hpp>
+#include <opencv2/imgproc.hpp>
+#include <optional>
+#include <stdexcept>
+#include <utility>
+#include <vector>
+
+#include <linework/models/number_text.hpp>
+#include <linework/vision/bolt_features.hpp>
+
+namespace linework::vision {
+
+namespace {
+
+const char* const kCameraName[2] = {"left", "right"};
+
+std::string num(double v, int digits = 2) { return models::fixedText(v, digits); }
+
+/// The gradient of one image's window, in window pixels; sample() takes raw pixels.
+struct Gradient {
+  cv::Rect window;
+  cv::Mat gx, gy;  // CV_32F, grey levels per px
+
+  bool sample(const Eigen::Vector2d& p, Eigen::Vector2d& g) const {
+    const double x = p.x() - window.x, y = p.y() - window.y;
+    if (!(x >= 0 && y >= 0 && x < window.width - 1 && y < window.height - 1)) return false;
+    const int x0 = int(x), y0 = int(y);
+    const double fx = x - x0, fy = y - y0;
+    const auto at = [&](const cv::Mat& m) {
+      const float* r0 = m.ptr<float>(y0) + x0;
+      const float* r1 = m.ptr<float>(y0 + 1) + x0;
+      return (1 - fy) * ((1 - fx) * r0[0] + fx * r0[1]) + fy * ((1 - fx) * r1[0] + fx * r1[1]);
+    };
+    g = {at(gx), at(gy)};
+    return true;
+  }
+  /// |g . u| at p; 0 outside the window.
+  double along(const Eigen::Vector2d& p, const Eigen::Vector2d& u) const {
+    Eigen::Vector2d g;
+    return sample(p, g) ? std::abs(g.dot(u)) : 0.0;
+  }
+};
+
+bool makeGradient(const models::Image& image, const models::PixelRegion& readout, cv::Rect box,
+                  Gradient& out) {
+  box &= cv::Rect(0, 0, image.width, image.height);
+  if (!readout.empty()) box &= cv::Rect(readout.x, readout.y, readout.width, readout.height);
+  if (box.width < 8 || box.height < 8) return false;
+  const int type = image.channels == 3 ? CV_8UC3 : CV_8UC1;
+  const cv::Mat full(image.height, image.width, type, const_cast<std::uint8_t*>(image.data.data()));
+  cv::Mat grey;
+  if (image.channels == 3) {
+    cv::cvtColor(full(box), grey, cv::COLOR_RGB2GRAY);
+  } else {
+    grey = full(box);
+  }
+  cv::Mat f;
+  grey.convertTo(f, CV_32F);
+  cv::Sobel(f, out.gx, CV_32F, 1, 0, 3, 1.0 / 8.0);
+  cv::Sobel(f, out.gy, CV_32F, 0, 1, 3, 1.0 / 8.0);
+  out.window = box;
+  return true;
+}
+
+/// The bolt as one camera should see it at the predicted pose.
+struct Predicted2D {
+  Eigen::Vector2d tip, d, n;  // tip centre (raw px), axis direction tail -> tip, normal
+  double half_width_px = 0;   // k r
+  double length_px = 0;       // the visible shank's projected length
+  double end_offset_px = 0;   // silhouette end beyond the tip centre along d
+};
+
+std::optional<Predicted2D> predict2D(const models::PinholeCamera& cam,
+                                     const Eigen::Isometry3d& T_cam_tip, const BoltShape& shape,
+                                     double visible_length_m) {
+  const Eigen::Vector3d tip = T_cam_tip.translation();
+  const Eigen::Vector3d a = T_cam_tip.linear().col(2);
+  const auto pt = cam.project(tip);
+  const auto pv = cam.project(tip - visible_length_m * a);
+  if (!pt || !pv || tip.z() <= 0) return std::nullopt;
+  Predicted2D p;
+  p.tip = *pt;
+  const Eigen::Vector2d span = *pt - *pv;
+  p.length_px = span.norm();
+  if (p.length_px < 2.0) return std::nullopt;  // seen end-on: no shank to fit
+  p.d = span / p.length_px;
+  p.n = Eigen::Vector2d(-p.d.y(), p.d.x());
+  p.half_width_px = shape.shank_radius_m * cam.fx() / tip.z();
+  // The outline's extent along d: the tip face's rim and the chamfer's base (file step 3).
+  const Eigen::Vector3d e1 = T_cam_tip.linear().col(0), e2 = T_cam_tip.linear().col(1);
+  double extent = 0;
+  for (int i = 0; i < 32; ++i) {
+    const double phi = 2 * M_PI * i / 32;
+    const Eigen::Vector3d radial = std::cos(phi) * e1 + std::sin(phi) * e2;
+    for (const auto& [radius, z] : {std::pair{shape.shank_radius_m - shape.chamfer_m, 0.0},
+                                    std::pair{shape.shank_radius_m, -shape.chamfer_m}}) {
+      if (const auto q = cam.project(tip + radius * radial + z * a))
+        extent = std::max(extent, (*q - p.tip).dot(p.d));
+    }
+  }
+  p.end_offset_px = extent;
+  return p;
+}
+
+/// Step 1: the best offset (raw px) of the predicted silhouette, and its score.
+std::pair<Eigen::Vector2d, double> searchOffset(const Gradient& g, const Predicted2D& p,
+                                                double search_px) {
+  const double prior_px = std::max(2.0, 0.6 * search_px);
+  const double hw = p.half_width_px;
+  const Eigen::Vector2d end = p.tip + p.end_offset_px * p.d;
+  const auto score = [&](const Eigen::Vector2d& o) {
+    double edges = 0;
+    int ns = 0;
+    for (double s = p.end_offset_px + 1.0; s <= p.length_px - 0.5; s += 1.0, ++ns) {
+      const Eigen::Vector2d q = p.tip + o - (s - p.end_offset_px) * p.d;
+      edges += std::min(g.along(q + hw * p.n, p.n), g.along(q - hw * p.n, p.n));
+    }
+    double across = 0;
+    int nt = 0;
+    for (double t = -0.6 * hw; t <= 0.6 * hw + 1e-9; t += 0.5, ++nt)
+      across += g.along(end + o + t * p.n, p.d);
+    if (ns == 0 || nt == 0) return -1e9;
+    // The prior: the prediction's error is a few px; a bar-like structure farther away
+    // (the gripper's fingers are bars parallel to the bolt) must be much stronger to win.
+    const double prior = std::exp(-0.5 * o.squaredNorm() / (prior_px * prior_px));
+    return prior * (edges / ns + 0.25 * across / nt);
+  };
+  Eigen::Vector2d best = Eigen::Vector2d::Zero();
+  double best_score = -1e9;
+  const int steps = int(std::ceil(search_px));
+  // The edges fix the offset across the axis; along it the short shank's end term is
+  // weak (a tip in front of a surface of its own grey has none), so along d the search
+  // only spans the prediction's few px and the end is found in step 3.
+  const int steps_d = std::min(steps, 3);
+  for (int i = -steps; i <= steps; ++i) {
+    for (int j = -steps_d; j <= steps_d; ++j) {
+      const Eigen::Vector2d o = double(i) * p.n + double(j) * p.d;
+      const double sc = score(o);
+      if (sc > best_score) best_score = sc, best = o;
+    }
+  }
+  const Eigen::Vector2d coarse = best;
+  for (double i = -1; i <= 1 + 1e-9; i += 0.25) {
+    for (double j = -1; j <= 1 + 1e-9; j += 0.25) {
+      const Eigen::Vector2d o = coarse + i * p.n + j * p.d;
+      const double sc = score(o);
+      if (sc > best_score) best_score = sc, best = o;
+    }
+  }
+  return {best, best_score};
+}
+
+/// Sub-pixel peak of f over t in [lo, hi] sampled every h; false when the peak is on the
+/// border of the interval or under `floor`.
+template <class F>
+bool peak(F f, double lo, double hi, double h, double floor, double& t_peak, double& value) {
+  std::vector<double> v;
+  for (double t = lo; t <= hi + 1e-9; t += h) v.push_back(f(t));
+  const auto it = std::max_element(v.begin(), v.end());
+  const long i = it - v.begin();
+  if (i == 0 || i + 1 >= long(v.size()) || *it < floor) return false;
+  const double a = v[i - 1], b = v[i], c = v[i + 1];
+  const double den = a - 2 * b + c;
+  const double delta = den < 0 ? 0.5 * (a - c) / den : 0.0;
+  t_peak = lo + (double(i) + std::clamp(delta, -0.5, 0.5)) * h;
+  value = b;
+  return true;
+}
+
+struct LineFit {
+  double a = 0, b = 0, rms = 0;  // t = a + b s
+  int n = 0;
+};
+
+/// Least squares t = a + b s with one pass of rejection (file step 2).
+bool fitLine(const std::vector<Eigen::Vector2d>& st, LineFit& out) {
+  std::vector<Eigen::Vector2d> pts = st;
+  for (int pass = 0; pass < 2; ++pass) {
+    if (pts.size() < 3) return false;
+    Eigen::MatrixXd A(pts.size(), 2);
+    Eigen::VectorXd y(pts.size());
+    for (size_t i = 0; i < pts.size(); ++i) A.row(i) << 1.0, pts[i].x(), y(i) = pts[i].y();
+    const Eigen::Vector2d x = A.colPivHouseholderQr().solve(y);
+    const Eigen::VectorXd r = y - A * x;
+    out.a = x(0), out.b = x(1), out.n = int(pts.size());
+    out.rms = std::sqrt(r.squaredNorm() / std::max<double>(1, double(pts.size()) - 2));
+    if (pass == 1) break;
+    const double limit = std::max(3 * out.rms, 0.3);
+    std::vector<Eigen::Vector2d> kept;
+    for (size_t i = 0; i < pts.size(); ++i)
+      if (std::abs(r(i)) <= limit) kept.push_back(pts[i]);
+    pts.swap(kept);
+  }
+  return true;
+}
+
+/// Steps 1-3 in one image. Empty string on success, else the reason.
+std::string fitImage(const Gradient& g, const Predicted2D& p, const BoltMeasureOptions& o,
+                     double search_px, BoltImageFit& fit) {
+  const auto [offset, score] = searchOffset(g, p, search_px);
+  if (score < o.min_contrast)
+    return "no bolt within " + num(search_px, 0) + " px of the prediction (best edge score " +
+           num(score) + " < min_contrast " + num(o.min_contrast) + ")";
+  const double hw = p.half_width_px;
+  const Eigen::Vector2d tip0 = p.tip + offset;
+  // Step 2: the two silhouette edges in the (d, n) frame at the searched tip.
+  std::vector<Eigen::Vector2d> side[2];
+  for (double s = p.end_offset_px + 1.0; s <= p.length_px - 0.5; s += 0.5) {
+    const Eigen::Vector2d c = tip0 - (s - p.end_offset_px) * p.d;
+    for (int k = 0; k < 2; ++k) {
+      const double sign = k == 0 ? 1.0 : -1.0;
+      double t, v;
+      const auto f = [&](double tt) { return g.along(c + sign * tt * p.n, p.n); };
+      if (peak(f, hw - 1.5, hw + 1.5, 0.25, o.min_contrast, t, v))
+        side[k].emplace_back(s - p.end_offset_px, sign * t);
+    }
+  }
+  LineFit line[2];
+  for (int k = 0; k < 2; ++k) {
+    if (int(side[k].size()) < o.min_edge_points || !fitLine(side[k], line[k]) ||
+        line[k].n < o.min_edge_points)
+      return "too few points on the " + std::string(k == 0 ? "+n" : "-n") + " edge (" +
+             std::to_string(side[k].size()) + " < " + std::to_string(o.min_edge_points) + ")";
+    if (line[k].rms > o.max_edge_rms_px)
+      return "edge residual " + num(line[k].rms) + " px > max_edge_rms_px " +
+             num(o.max_edge_rms_px);
+  }
+  const double s_mid = 0.5 * (p.length_px - p.end_offset_px);
+  const double width = (line[0].a - line[1].a) + (line[0].b - line[1].b) * s_mid;
+  if (std::abs(width - 2 * hw) > o.width_tolerance * 2 * hw)
+    return "shank " + num(width) + " px wide, expected " + num(2 * hw) + " px";
+  // The axis in raw pixels: t_axis(s) = (a+ + a-)/2 + (b+ + b-)/2 s, s backwards from tip0.
+  const double a_axis = 0.5 * (line[0].a + line[1].a);
+  const double b_axis = 0.5 * (line[0].b + line[1].b);
+  Eigen::Vector2d dir = (p.d - b_axis * p.n).normalized();  // t grows by b per unit s back
+  const Eigen::Vector2d n2(-dir.y(), dir.x());
+  const Eigen::Vector2d on_axis = tip0 + a_axis * p.n;
+  // Step 3: the silhouette's end along the fitted axis.
+  double u_end, v_end;
+  const auto f_end = [&](double u) {
+    const Eigen::Vector2d q = on_axis + u * dir;
+    return (g.along(q, dir) + g.along(q + 0.4 * hw * n2, dir) + g.along(q - 0.4 * hw * n2, dir)) /
+           3.0;
+  };
+  fit.end_seen = peak(f_end, -3.0, 2.0, 0.25, o.min_contrast, u_end, v_end);
+  if (!fit.end_seen) u_end = 0.0;  // the prediction's end moved across; stereo decides
+  fit.axis_dir = dir;
+  fit.end_px = on_axis + u_end * dir;
+  fit.tip_px = fit.end_px - p.end_offset_px * dir;
+  fit.axis_point_px = fit.tip_px;
+  fit.width_px = width;
+  fit.edge_points = line[0].n + line[1].n;
+  fit.edge_rms_px = std::sqrt(0.5 * (line[0].rms * line[0].rms + line[1].rms * line[1].rms));
+  fit.axis_sigma_px = 0.5 * std::sqrt(line[0].rms * line[0].rms / line[0].n +
+                                      line[1].rms * line[1].rms / line[1].n);
+  return {};
+}
+
+/// Unit viewing ray (camera frame) through a raw pixel; false when it does not undistort.
+bool ray(const models::PinholeCamera& cam, const Eigen::Vector2d& px, Eigen::Vector3d& r) {
+  const models::Unprojection u = cam.unproject(px);
+  if (!u.summary.converged()) return false;
+  r = u.ray_cam;
+  return true;
+}
+
+}  // namespace
+
+BoltShape BoltShape::fromRobot(const models::RobotModel& robot) {
+  if (!robot.tool.held_object)
+    throw std::invalid_argument("robot " + robot.name + ": tool.held_object is missing");
+  const models::HeldObjectSpec& h = *robot.tool.held_object;
+  if (h.kind != "bolt")
+    throw std::invalid_argument("robot " + robot.name + ": tool.held_object.kind is '" + h.kind +
+                                "', the bolt measurement needs 'bolt'");
+  if (!(h.shank_diameter_m > 0) || !(h.chamfer_m >= 0) || h.chamfer_m >= h.shank_diameter_m / 2)
+    throw std::invalid_argument("robot " + robot.name +
+                                ": tool.held_object needs shank_diameter_m > 0 and 0 <= "
+                                "chamfer_m < shank_diameter_m / 2");
+  return {h.shank_diameter_m / 2, h.chamfer_m};
+}
+
+std::string BoltMeasureOptions::validate() const {
+  if (!(search_px > 0 && search_px <= 200))
+    return "BoltMeasureOptions: search_px must be in (0, 200], got " + num(search_px);
+  if (!(visible_length_m > 0)) return "BoltMeasureOptions: visible_length_m must be > 0";
+  if (!(min_contrast >= 0)) return "BoltMeasureOptions: min_contrast must be >= 0";
+  if (min_edge_points < 3) return "BoltMeasureOptions: min_edge_points must be >= 3";
+  if (!(max_edge_rms_px > 0)) return "BoltMeasureOptions: max_edge_rms_px must be > 0";
+  if (!(width_tolerance > 0 && width_tolerance < 1))
+    return "BoltMeasureOptions: width_tolerance must be in (0, 1), got " + num(width_tolerance);
+  if (!(min_plane_angle_rad > 0 && min_plane_angle_rad < M_PI / 2))
+    return "BoltMeasureOptions: min_plane_angle_rad must be in (0, pi/2)";
+  if (!(max_tip_disagreement_m > 0) || !(max_prediction_error_m > 0))
+    return "BoltMeasureOptions: max_tip_disagreement_m and max_prediction_error_m must be > 0";
+  return {};
+}
+
+std::string StereoBoltFeaturesOptions::validate() const {
+  if (const std::string why = measure.validate(); !why.empty()) return why;
+  if (!(tail_offset_m > 0)) return "StereoBoltFeaturesOptions: tail_offset_m must be > 0";
+  if (!(acquire_search_px >= measure.search_px))
+    return "StereoBoltFeaturesOptions: acquire_search_px must be >= measure.search_px";
+  if (!(region_margin_px >= 0)) return "StereoBoltFeaturesOptions: region_margin_px must be >= 0";
+  return {};
+}
+
+std::string_view toString(BoltMeasureStatus status) {
+  switch (status) {
+    case BoltMeasureStatus::kOk:
+      return "ok";
+    case BoltMeasureStatus::kNotFound:
+      return "not found";
+    case BoltMeasureStatus::kImplausible:
+      return "implausible";
+    case BoltMeasureStatus::kDegenerate:
+      return "degenerate";
+    case BoltMeasureStatus::kInvalidInput:
+      return "invalid input";
+  }
+  return "unknown";
+}
+
+namespace {
+
+BoltMeasurement failed(BoltMeasureStatus status, std::string message) {
+  BoltMeasurement m;
+  m.status = status;
+  m.message = std::move(message);
+  return m;
+}
+
+}  // namespace
+
+BoltMeasurement measureBolt(const models::StereoFrame& frame, const models::StereoRig& rig,
+                            const Eigen::Isometry3d& T_left_tip, const BoltShape& shape,
+                            double tail_offset_m, const BoltMeasureOptions& o) {
+  if (const std::string why = o.validate(); !why.empty())
+    return failed(BoltMeasureStatus::kInvalidInput, why);
+  if (!(tail_offset_m > 0))
+    return failed(BoltMeasureStatus::kInvalidInput, "bolt: tail_offset_m must be > 0");
+  const models::PinholeCamera* cams[2] = {&rig.left, &rig.right};
+  const models::Image* images[2] = {&frame.left, &frame.right};
+  const Eigen::Isometry3d T_cam_tip[2] = {T_left_tip, rig.T_right_left() * T_left_tip};
+  BoltMeasurement m;
+  for (int c = 0; c < 2; ++c) {
+    const models::Image& im = *images[c];
+    if (im.width != cams[c]->width() || im.height != cams[c]->height() ||
+        (im.channels != 1 && im.channels != 3) ||
+        im.data.size() != size_t(im.width) * im.height * im.channels)
+      return failed(BoltMeasureStatus::kInvalidInput,
+                    std::string("bolt: the ") + kCameraName[c] + " image is " +
+                        std::to_string(im.width) + " x " + std::to_string(im.height) + " x " +
+                        std::to_string(im.channels) + ", the rig's camera is " +
+                        std::to_string(cams[c]->width()) + " x " +
+                        std::to_string(cams[c]->height()));
+    const auto p = predict2D(*cams[c], T_cam_tip[c], shape, o.visible_length_m);
+    if (!p)
+      return failed(BoltMeasureStatus::kInvalidInput,
+                    std::string("bolt: the predicted bolt is not in front of the ") +
+                        kCameraName[c] + " camera, or is seen end-on");
+    const double reach = o.search_px + 2 * p->half_width_px + 4;
+    const Eigen::Vector2d lo = p->tip.cwiseMin(p->tip - p->length_px * p->d).array() - reach;
+    const Eigen::Vector2d hi =
+        p->tip.cwiseMax(p->tip - p->length_px * p->d).array() + reach + p->end_offset_px;
+    Gradient g;
+    if (!makeGradient(im, frame.region[c],
+                      cv::Rect(cv::Point(int(std::floor(lo.x())), int(std::floor(lo.y()))),
+                               cv::Point(int(std::ceil(hi.x())) + 1, int(std::ceil(hi.y())) + 1)),
+                      g))
+      return failed(BoltMeasureStatus::kNotFound,
+                    std::string("bolt: the predicted bolt is outside the ") + kCameraName[c] +
+                        " image's read-out");
+    if (const std::string why = fitImage(g, *p, o, o.search_px, m.fit[c]); !why.empty())
+      return failed(why.rfind("no bolt", 0) == 0 ? BoltMeasureStatus::kNotFound
+                                                 : BoltMeasureStatus::kImplausible,
+                    std::string("bolt, ") + kCameraName[c] + " image: " + why);
+  }
+  // Step 4: the planes of the two image axes, in the left frame.
+  Eigen::Vector3d normal[2], tip_ray[2], centre[2];
+  const Eigen::Isometry3d T_left_cam[2] = {Eigen::Isometry3d::Identity(), rig.T_left_right};
+  for (int c = 0; c < 2; ++c) {
+    Eigen::Vector3d r0, r1;
+    const BoltImageFit& f = m.fit[c];
+    if (!ray(*cams[c], f.tip_px, r0) || !ray(*cams[c], f.tip_px - 10.0 * f.axis_dir, r1))
+      return failed(BoltMeasureStatus::kImplausible,
+                    std::string("bolt: the ") + kCameraName[c] + " axis does not undistort");
+    normal[c] = T_left_cam[c].linear() * r0.cross(r1).normalized();
+    tip_ray[c] = T_left_cam[c].linear() * r0;
+    centre[c] = T_left_cam[c].translation();
+  }
+  Eigen::Vector3d u = normal[0].cross(normal[1]);
+  const double s_angle = u.norm();
+  if (s_angle < std::sin(o.min_plane_angle_rad))
+    return failed(BoltMeasureStatus::kDegenerate,
+                  "bolt: its axis lies along the epipolar lines (the two image planes are " +
+                      num(std::asin(std::min(1.0, s_angle)) * 180 / M_PI) + " deg apart)");
+  u /= s_angle;
+  if (u.dot(T_left_tip.linear().col(2)) < 0) u = -u;
+  // A point on both planes: n0 . x = n0 . c0 (= 0), n1 . x = n1 . c1, closest to the origin.
+  Eigen::Matrix<double, 3, 3> A;
+  A.row(0) = normal[0].transpose();
+  A.row(1) = normal[1].transpose();
+  A.row(2) = u.transpose();
+  const Eigen::Vector3d x0 = A.colPivHouseholderQr().solve(
+      Eigen::Vector3d(normal[0].dot(centre[0]), normal[1].dot(centre[1]), 0.0));
+  // Each tip ray's closest point on the axis line x0 + t u.
+  double t_c[2];
+  for (int c = 0; c < 2; ++c) {
+    const Eigen::Vector3d& r = tip_ray[c];
+    const Eigen::Vector3d w = x0 - centre[c];
+    const double b = u.dot(r), d = u.dot(w), e = r.dot(w);
+    const double den = 1 - b * b;
+    if (den < 1e-9)
+      return failed(BoltMeasureStatus::kDegenerate,
+                    std::string("bolt: the ") + kCameraName[c] + " camera looks along its axis");
+    t_c[c] = (b * e - d) / den;
+  }
+  const bool seen[2] = {m.fit[0].end_seen, m.fit[1].end_seen};
+  if (!seen[0] && !seen[1])
+    return failed(BoltMeasureStatus::kImplausible,
+                  "bolt: the end of the shank has no contrast in either image");
+  if (seen[0] && seen[1] && std::abs(t_c[0] - t_c[1]) > o.max_tip_disagreement_m)
+    return failed(BoltMeasureStatus::kImplausible,
+                  "bolt: the two images put the tip " + num(1e3 * std::abs(t_c[0] - t_c[1])) +
+                      " mm apart along the axis (max_tip_disagreement_m " +
+                      num(1e3 * o.max_tip_disagreement_m) + " mm)");
+  const double t_tip = seen[0] && seen[1] ? 0.5 * (t_c[0] + t_c[1]) : seen[0] ? t_c[0] : t_c[1];
+  const Eigen::Vector3d tip = x0 + t_tip * u;
+  if ((tip - T_left_tip.translation()).norm() > o.max_prediction_error_m)
+    return failed(BoltMeasureStatus::kImplausible,
+                  "bolt: measured " + num(1e3 * (tip - T_left_tip.translation()).norm(), 1) +
+                      " mm from the prediction (max_prediction_error_m " +
+                      num(1e3 * o.max_prediction_error_m, 1) + " mm)");
+  const Eigen::Vector3d tail = tip - tail_offset_m * u;
+  const Eigen::Isometry3d T_right_left = rig.T_right_left();
+  const auto tl = rig.left.project(tip), bl = rig.left.project(tail);
+  const auto tr = rig.right.project(T_right_left * tip),
+             br = rig.right.project(T_right_left * tail);
+  if (!tl || !bl || !tr || !br)
+    return failed(BoltMeasureStatus::kImplausible, "bolt: the measured axis is behind a camera");
+  m.points.tip_px[0] = *tl, m.points.tail_px[0] = *bl;
+  m.points.tip_px[1] = *tr, m.points.tail_px[1] = *br;
+  m.points.frame = frame.index;
+  m.points.stamp_s = frame.stamp_s;
+  m.tip_left_m = tip;
+  m.axis_left = u;
+  m.status = BoltMeasureStatus::kOk;
+  return m;
+}
+
+void boltRegions(const models::StereoRig& rig, const Eigen::Isometry3d& T_left_tip,
+                 const BoltShape& shape, const BoltMeasureOptions& o, double margin_px,
+                 models::PixelRegion regions[2]) {
+  const models::PinholeCamera* cams[2] = {&rig.left, &rig.right};
+  const Eigen::Isometry3d T_cam_tip[2] = {T_left_tip, rig.T_right_left() * T_left_tip};
+  for (int c = 0; c < 2; ++c) {
+    regions[c] = {};
+    const auto p = predict2D(*cams[c], T_cam_tip[c], shape, o.visible_length_m);
+    if (!p) continue;  // the whole image
+    const double reach = margin_px + o.search_px + 2 * p->half_width_px + 6;
+    const Eigen::Vector2d tail = p->tip - p->length_px * p->d;
+    const Eigen::Vector2d lo = p->tip.cwiseMin(tail).array() - reach;
+    const Eigen::Vector2d hi = p->tip.cwiseMax(tail).array() + reach + p->end_offset_px;
+    cv::Rect r(cv::Point(int(std::floor(lo.x())), int(std::floor(lo.y()))),
+               cv::Point(int(std::ceil(hi.x())) + 1, int(std::ceil(hi.y())) + 1));
+    r &= cv::Rect(0, 0, cams[c]->width(), cams[c]->height());
+    if (r.area() > 0) regions[c] = {r.x, r.y, r.width, r.height};
+  }
+}
+
+StereoBoltFeatures::StereoBoltFeatures(models::StereoCamera& camera, models::StereoRig rig,
+                                       BoltShape shape, Predict predict,
+                                       const StereoBoltFeaturesOptions& options)
+    : camera_(camera),
+      rig_(std::move(rig)),
+      shape_(shape),
+      predict_(std::move(predict)),
+      options_(options) {
+  if (const std::string why = options.validate(); !why.empty()) throw std::invalid_argument(why);
+  if (!predict_) throw std::invalid_argument("StereoBoltFeatures: no prediction function");
+}
+
+StereoBoltFeatures::~StereoBoltFeatures() { stop(); }
+
+void StereoBoltFeatures::stop() {
+  (void)camera_.setRegionsOfInterest(models::PixelRegion{}, models::PixelRegion{});
+}
+
+void StereoBoltFeatures::setRegions(const Eigen::Isometry3d& T_left_tip) {
+  BoltMeasureOptions wide = options_.measure;
+  if (!acquired_) wide.search_px = options_.acquire_search_px;
+  models::PixelRegion regions[2];
+  boltRegions(rig_, T_left_tip, shape_, wide, options_.region_margin_px, regions);
+  (void)camera_.setRegionsOfInterest(regions[0], regions[1]);  // kUnsupported: whole frames
+}
+
+models::DeviceStatus StereoBoltFeatures::start() {
+  correction_.setIdentity();
+  acquired_ = false;
+  last_ = {};
+  Eigen::Isometry3d T;
+  std::string why;
+  if (!predict_(T, why)) {
+    last_error_ = "bolt features: no prediction of the bolt: " + why;
+    return models::DeviceStatus::kFault;
+  }
+  setRegions(T);
+  return models::DeviceStatus::kOk;
+}
+
+models::DeviceStatus StereoBoltFeatures::measure(BoltImagePoints& points) {
+  models::StereoFrame frame;
+  const models::DeviceStatus st = camera_.grab(frame);
+  if (st != models::DeviceStatus::kOk) {
+    last_error_ = "bolt features: no stereo frame: " + camera_.lastError();
+    return st == models::DeviceStatus::kNoData ? st : models::DeviceStatus::kFault;
+  }
+  Eigen::Isometry3d T_kin;
+  std::string why;
+  if (!predict_(T_kin, why)) {
+    last_error_ = "bolt features: no prediction of the bolt: " + why;
+    return models::DeviceStatus::kFault;
+  }
+  const Eigen::Isometry3d T_pred = correction_ * T_kin;
+  BoltMeasureOptions o = options_.measure;
+  if (!acquired_) o.search_px = options_.acquire_search_px;
+  last_ = measureBolt(frame, rig_, T_pred, shape_, options_.tail_offset_m, o);
+  if (!last_.ok()) {
+    last_error_ = last_.message;
+    acquired_ = false;
+    setRegions(T_pred);
+    return models::DeviceStatus::kNoData;
+  }
+  // The measured pose: the predicted one moved to the measured tip and turned (least
+  // rotation) onto the measured axis; the roll about the axis is not seen and is kept.
+  Eigen::Isometry3d T_meas = T_pred;
+  T_meas.linear() = Eigen::Quaterniond::FromTwoVectors(T_pred.linear().col(2), last_.axis_left)
+                        .toRotationMatrix() *
+                    T_pred.linear();
+  T_meas.translation() = last_.tip_left_m;
+  correction_ = T_meas * T_kin.inverse();
+  acquired_ = true;
+  setRegions(T_meas);
+  points = last_.points;
+  last_error_.clear();
+  return models::DeviceStatus::kOk;
+}
+
+}  // namespace linework::vision
