@@ -51,7 +51,7 @@ int main(int argc, char** argv) {
                                          "models/scenes/pole_crossarm/environment.yaml", spec);
   const vision::BoltShape shape = vision::BoltShape::fromRobot(sc.robot);
   std::vector<double> err[2][2];  // [camera][tip, tail]
-  std::vector<double> t_measure, t_grab_roi, t_grab_full;
+  std::vector<double> t_measure, t_frame, t_grab_full;
   std::map<std::string, int> lost_reasons;
   int measured = 0, lost = 0, setups_failed = 0;
   for (int k = 0; k < trials; ++k) {
@@ -109,8 +109,6 @@ int main(int argc, char** argv) {
       }
     }
     source.start();
-    vision::BoltImagePoints truth_before;  // latency: a frame shows the world one grab ago
-    truth.truePixels(truth_before);
     for (int f = 0; f < frames; ++f) {
       vision::BoltImagePoints tp;
       truth.truePixels(tp);
@@ -128,7 +126,7 @@ int main(int argc, char** argv) {
         continue;
       }
       ++measured;
-      t_grab_roi.push_back(total);
+      t_frame.push_back(total);
       for (int c = 0; c < 2; ++c) {
         err[c][0].push_back((points.tip_px[c] - tp.tip_px[c]).norm());
         err[c][1].push_back((points.tail_px[c] - tp.tail_px[c]).norm());
@@ -164,6 +162,6 @@ int main(int argc, char** argv) {
   std::printf("  measureBolt per stereo pair: median %.3f ms (one core)\n",
               bench::quantile(t_measure, 0.5));
   std::printf("  windowed grab + measure per frame: median %.2f ms; whole pair grab %.2f ms\n",
-              bench::quantile(t_grab_roi, 0.5), bench::quantile(t_grab_full, 0.5));
+              bench::quantile(t_frame, 0.5), bench::quantile(t_grab_full, 0.5));
   return 0;
 }

@@ -199,7 +199,8 @@ bool fitLine(const std::vector<Eigen::Vector2d>& st, LineFit& out) {
 
 /// Steps 1-3 in one image. Empty string on success, else the reason.
 std::string fitImage(const Gradient& g, const Predicted2D& p, const BoltMeasureOptions& o,
-                     double search_px, BoltImageFit& fit) {
+                     BoltImageFit& fit) {
+  const double search_px = o.search_px;
   const auto [offset, score] = searchOffset(g, p, search_px);
   if (score < o.min_contrast)
     return "no bolt within " + num(search_px, 0) + " px of the prediction (best edge score " +
@@ -374,7 +375,7 @@ BoltMeasurement measureBolt(const models::StereoFrame& frame, const models::Ster
       return failed(BoltMeasureStatus::kNotFound,
                     std::string("bolt: the predicted bolt is outside the ") + kCameraName[c] +
                         " image's read-out");
-    if (const std::string why = fitImage(g, *p, o, o.search_px, m.fit[c]); !why.empty())
+    if (const std::string why = fitImage(g, *p, o, m.fit[c]); !why.empty())
       return failed(why.rfind("no bolt", 0) == 0 ? BoltMeasureStatus::kNotFound
                                                  : BoltMeasureStatus::kImplausible,
                     std::string("bolt, ") + kCameraName[c] + " image: " + why);

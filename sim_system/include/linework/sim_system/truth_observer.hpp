@@ -4,8 +4,9 @@
 // true_* figures to the report's records. Only the simulation's side calls it.
 //
 // Figures, per command of the table (by the record's index; a command that did not
-// succeed or fail gets none, nor a motion without times: refused before it moved). Times are the results' t_start_s and t_end_s (robot time on
-// the simulated clock); the sample at a time is the last one taken at or before it.
+// succeed or fail gets none, nor a motion without times: refused before it moved). Times are the
+// results' t_start_s and t_end_s (robot time on the simulated clock); the sample at a time is the
+// last one taken at or before it.
 //   Find    error_mm               |found centre - true hole centre| (centre_world_m)
 //           true_axis_error_deg    angle of the found axis (axis_world) to the true axis
 //   MoveP   true_tcp_error_mm      true TCP against the commanded pose on the TRUE
