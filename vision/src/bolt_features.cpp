@@ -182,7 +182,11 @@ bool fitLine(const std::vector<Eigen::Vector2d>& st, LineFit& out) {
     if (pts.size() < 3) return false;
     Eigen::MatrixXd A(pts.size(), 2);
     Eigen::VectorXd y(pts.size());
-    for (size_t i = 0; i < pts.size(); ++i) A.row(i) << 1.0, pts[i].x(), y(i) = pts[i].y();
+    for (size_t i = 0; i < pts.size(); ++i) {
+      A(i, 0) = 1.0;
+      A(i, 1) = pts[i].x();
+      y(i) = pts[i].y();
+    }
     const Eigen::Vector2d x = A.colPivHouseholderQr().solve(y);
     const Eigen::VectorXd r = y - A * x;
     out.a = x(0), out.b = x(1), out.n = int(pts.size());
