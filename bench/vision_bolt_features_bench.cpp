@@ -6,9 +6,11 @@
 //   vision::StereoBoltFeatures measures them from the believed kinematics' prediction.
 // Printed: the tip's and the tail point's pixel error against the TRUE pixels
 // (sim::SimBoltFeatures::truePixels, the true points through the true cameras) per image,
-// p50 / p95 / max; the rate of lost frames and their reasons; and the cost per stereo
-// pair of the measurement alone (measureBolt) and of the windowed render, beside a whole
-// rendered pair (the anchor: what a servo reading whole images pays).
+// p50 / p95 / max, whole and split into the part across the true image axis (what moves
+// the bolt off the hole's axis) and the part along it (what moves it along its axis); the rate of
+// lost frames and their reasons; and the cost per stereo pair of the measurement alone
+// (measureBolt) and of the windowed render, beside a whole rendered pair (the anchor: what a servo
+// reading whole images pays).
 //
 //   build/.../bench/vision_bolt_features_bench [trials=20] [first_seed=1] [frames=20]
 //       [perturbation.yaml]
@@ -40,6 +42,14 @@ void print(const char* what, const std::vector<double>& v) {
               bench::quantile(v, 0.95), bench::quantile(v, 1.0), v.size());
 }
 
+/// A signed error: its mean (the bias) and the p95 of its magnitude.
+void printSigned(const char* what, const std::vector<double>& v) {
+  double mean = 0;
+  std::vector<double> mag;
+  for (double x : v) mean += x / double(std::max<size_t>(1, v.size())), mag.push_back(std::abs(x));
+  std::printf("  %-26s mean %+.3f  |.| p95 %.3f px\n", what, mean, bench::quantile(mag, 0.95));
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -50,7 +60,8 @@ int main(int argc, char** argv) {
   const auto sc = apps::vf::loadScenario("models/robots/lw6_boom/robot.yaml",
                                          "models/scenes/pole_crossarm/environment.yaml", spec);
   const vision::BoltShape shape = vision::BoltShape::fromRobot(sc.robot);
-  std::vector<double> err[2][2];  // [camera][tip, tail]
+  std::vector<double> err[2][2];                  // [camera][tip, tail]
+  std::vector<double> across[2][2], along[2][2];  // signed, px
   std::vector<double> t_measure, t_frame, t_grab_full;
   std::map<std::string, int> lost_reasons;
   int measured = 0, lost = 0, setups_failed = 0;
@@ -128,8 +139,15 @@ int main(int argc, char** argv) {
       ++measured;
       t_frame.push_back(total);
       for (int c = 0; c < 2; ++c) {
-        err[c][0].push_back((points.tip_px[c] - tp.tip_px[c]).norm());
-        err[c][1].push_back((points.tail_px[c] - tp.tail_px[c]).norm());
+        const Eigen::Vector2d d = (tp.tip_px[c] - tp.tail_px[c]).normalized();
+        const Eigen::Vector2d n(-d.y(), d.x());
+        const Eigen::Vector2d e[2] = {points.tip_px[c] - tp.tip_px[c],
+                                      points.tail_px[c] - tp.tail_px[c]};
+        for (int k = 0; k < 2; ++k) {
+          err[c][k].push_back(e[k].norm());
+          across[c][k].push_back(e[k].dot(n));
+          along[c][k].push_back(e[k].dot(d));
+        }
       }
     }
     // measureBolt alone on a fresh frame at the held pose.
@@ -155,10 +173,16 @@ int main(int argc, char** argv) {
   std::printf("  frames measured %d, lost %d (%.2f %%)\n", measured, lost,
               100.0 * lost / std::max(1, measured + lost));
   for (const auto& [why, n] : lost_reasons) std::printf("    lost %4d: %s\n", n, why.c_str());
-  print("left tip |err|", err[0][0]);
-  print("left tail |err|", err[0][1]);
-  print("right tip |err|", err[1][0]);
-  print("right tail |err|", err[1][1]);
+  const char* camera_name[2] = {"left", "right"};
+  const char* point_name[2] = {"tip", "tail"};
+  for (int c = 0; c < 2; ++c) {
+    for (int k = 0; k < 2; ++k) {
+      const std::string what = std::string(camera_name[c]) + " " + point_name[k];
+      print((what + " |err|").c_str(), err[c][k]);
+      printSigned((what + " across").c_str(), across[c][k]);
+      printSigned((what + " along").c_str(), along[c][k]);
+    }
+  }
   std::printf("  measureBolt per stereo pair: median %.3f ms (one core)\n",
               bench::quantile(t_measure, 0.5));
   std::printf("  windowed grab + measure per frame: median %.2f ms; whole pair grab %.2f ms\n",

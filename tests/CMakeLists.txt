@@ -104,7 +104,7 @@ linework_add_test(apps_datasets_cli_test SOURCES apps/datasets_cli_test.cpp
 
 linework_add_test(system_test SOURCES system/system_test.cpp
                   DEPS linework::system linework::sim_system linework::agents linework::tasks
-                       linework::datasets nlohmann_json::nlohmann_json
+                       linework::datasets linework::calibration nlohmann_json::nlohmann_json
                   LABELS system)
 # The agents on fake hardware (tests/support/fake_hardware.hpp): no simulator.
 linework_add_test(system_agents_test SOURCES system/agents_test.cpp

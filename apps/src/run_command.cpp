@@ -3,7 +3,8 @@
 //
 //   linework run tasks/sheets/TaskOrder_InsertBolt.txt [--robot R] [--scene S]
 //                [--trials N] [--seed S] [--perturb FILE] [--plugin LIB...] [--no-pictures]
-//                [--realtime] [--record REC_DIR] [--hardware sim|replay:REC_DIR] --out DIR
+//                [--realtime] [--record REC_DIR] [--hardware sim|replay:REC_DIR]
+//                [--bolt-features hardware|images] --out DIR
 //
 // --hardware replay:REC_DIR runs the same agents on a recording made with --record: its
 // frames are the stereo camera, its joints a read-only arm (motion commands are refused).
@@ -37,6 +38,7 @@ struct RunArgs {
   bool realtime = false;
   std::string record_dir;
   std::string hardware = "sim";
+  std::string bolt_features = "hardware";
 };
 
 int runRun(const RunArgs& a) {
@@ -53,6 +55,7 @@ int runRun(const RunArgs& a) {
   o.trials = a.trials;
   o.record_dir = a.record_dir;
   o.config.hardware = a.hardware;
+  o.config.bolt_features = a.bolt_features;
   o.hardware = system::hardwareFactory(a.hardware, sim_system::simHardwareFactory());
   const bool replay = a.hardware != "sim";
   if (replay && (a.trials > 0 || !a.record_dir.empty()))
@@ -123,6 +126,11 @@ void addRunCommand(CLI::App& app, CommandSet& commands) {
   run->add_option("--hardware", args->hardware,
                   "What the agents run on: sim (the simulation) or replay:REC_DIR (a recording "
                   "made with --record; motion commands are refused)")
+      ->capture_default_str();
+  run->add_option("--bolt-features", args->bolt_features,
+                  "What MoveVF servoes on: hardware (the hardware's bolt points; in simulation "
+                  "the projected true points) or images (the bolt measured in the stereo frames)")
+      ->check(CLI::IsMember({"hardware", "images"}))
       ->capture_default_str();
   commands.add(run, [args]() { return runRun(*args); });
 }

@@ -120,29 +120,43 @@ LockedStereoCamera::~LockedStereoCamera() {
   renderer_.reset();
 }
 
-models::DeviceStatus LockedStereoCamera::grab(models::StereoFrame& frame) {
-  std::lock_guard<std::mutex> lock(w_.mutex);
+bool LockedStereoCamera::ensureCamera() {
+  if (camera_) return true;
   try {
-    if (!camera_) {
-      sim::RendererOptions ro;
-      ro.max_width_px = 2048;  // a supersampled (x2) ideal render with the lens's margin
-      ro.max_height_px = 2048;
-      renderer_ = std::make_unique<sim::Renderer>(w_.world, ro);
-      sim::SimStereoCameraOptions base;
-      base.seed = w_.perturbation.seed;
-      camera_ = std::make_unique<sim::SimStereoCamera>(
-          w_.world, *renderer_, w_.camera_setup, sim::simCameraOptions(w_.perturbation, base));
-    }
+    sim::RendererOptions ro;
+    ro.max_width_px = 2048;  // a supersampled (x2) ideal render with the lens's margin
+    ro.max_height_px = 2048;
+    renderer_ = std::make_unique<sim::Renderer>(w_.world, ro);
+    sim::SimStereoCameraOptions base;
+    base.seed = w_.perturbation.seed;
+    camera_ = std::make_unique<sim::SimStereoCamera>(w_.world, *renderer_, w_.camera_setup,
+                                                     sim::simCameraOptions(w_.perturbation, base));
+    return true;
   } catch (const std::exception& e) {
     last_error_ = std::string("the simulated stereo camera cannot start: ") + e.what();
     if (renderer_) renderer_->release();
     camera_.reset();
-    return models::DeviceStatus::kFault;
+    return false;
   }
+}
+
+models::DeviceStatus LockedStereoCamera::grab(models::StereoFrame& frame) {
+  std::lock_guard<std::mutex> lock(w_.mutex);
+  if (!ensureCamera()) return models::DeviceStatus::kFault;
   const models::DeviceStatus st = camera_->grab(frame);
   if (st == models::DeviceStatus::kOk) frame.frame_id = w_.camera_setup.left_frame;
   last_error_ = camera_->lastError();
   renderer_->release();  // the next grab may come from another thread
+  return st;
+}
+
+models::DeviceStatus LockedStereoCamera::setRegionsOfInterest(const models::PixelRegion& left,
+                                                              const models::PixelRegion& right) {
+  std::lock_guard<std::mutex> lock(w_.mutex);
+  if (!ensureCamera()) return models::DeviceStatus::kFault;
+  renderer_->release();
+  const models::DeviceStatus st = camera_->setRegionsOfInterest(left, right);
+  last_error_ = camera_->lastError();
   return st;
 }
 

@@ -98,6 +98,8 @@ class LockedStereoCamera final : public models::StereoCamera {
   ~LockedStereoCamera() override;
   const models::StereoRig& rig() const override { return w_.nominal_rig; }
   models::DeviceStatus grab(models::StereoFrame& frame) override;
+  models::DeviceStatus setRegionsOfInterest(const models::PixelRegion& left,
+                                            const models::PixelRegion& right) override;
   std::string lastError() const override;
 
  private:
@@ -105,6 +107,9 @@ class LockedStereoCamera final : public models::StereoCamera {
   std::unique_ptr<sim::Renderer> renderer_;
   std::unique_ptr<sim::SimStereoCamera> camera_;
   std::string last_error_;
+  /// Makes the renderer and the camera on first use (under the lock); false with
+  /// last_error_ when they cannot start.
+  bool ensureCamera();
 };
 
 class LockedBoltFeatures final : public models::ServoFeatureSource {

@@ -33,6 +33,7 @@ bus:
   #   client_secret_key: ...
 
 hardware: sim                  # sim (the simulation) or replay:DIR (a recording of `run --record`)
+bolt_features: hardware        # MoveVF's bolt points: hardware (simulation: projected truth) or images
 
 simulation:
   perturbation: sim/perturbations/default.yaml   # the truth; "" for the nominal models

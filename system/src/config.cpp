@@ -59,7 +59,7 @@ SystemConfig SystemConfig::load(const std::string& path) {
   SystemConfig c;
   checkKeys(path, root,
             {"format", "version", "description", "robot", "scene", "task_db", "plugins", "bus",
-             "hardware", "simulation", "out", "pictures", "startup_wait_s"},
+             "hardware", "bolt_features", "simulation", "out", "pictures", "startup_wait_s"},
             "the system configuration");
   if (!root["format"] || get<std::string>(path, root["format"], "format") != "linework-system")
     throw models::ParseError(at(path, root), "format: expected 'linework-system'");
@@ -76,6 +76,13 @@ SystemConfig SystemConfig::load(const std::string& path) {
     if (c.hardware != "sim" && (c.hardware.rfind("replay:", 0) != 0 || c.hardware.size() == 7))
       throw models::ParseError(at(path, root["hardware"]),
                                "hardware: '" + c.hardware + "' is not sim or replay:DIR");
+  }
+  if (root["bolt_features"]) {
+    c.bolt_features = get<std::string>(path, root["bolt_features"], "bolt_features");
+    if (c.bolt_features != "hardware" && c.bolt_features != "images")
+      throw models::ParseError(
+          at(path, root["bolt_features"]),
+          "bolt_features: '" + c.bolt_features + "' is not hardware or images");
   }
   if (root["out"]) c.out_dir = get<std::string>(path, root["out"], "out");
   if (root["pictures"]) c.pictures = get<bool>(path, root["pictures"], "pictures");

@@ -171,6 +171,25 @@ TEST(AgentsOnFakeHardware, MalformedTypedMessagesAreRejectedWithTheSchemasText) 
   EXPECT_EQ(r.query("MotionPlanner", "Hole_RoadSide_CrossArm").size(), 2u);
 }
 
+// MoveVF's bolt points come from the hardware's source or from the images; another word
+// says where and what is expected.
+TEST(SystemConfig, BoltFeaturesAreHardwareOrImages) {
+  const auto dir = testTempDir();
+  const auto file = (dir / "system.yaml").string();
+  writeText(file, "format: linework-system\nversion: 1\nbolt_features: projected\n");
+  try {
+    (void)ls::SystemConfig::load(file);
+    FAIL() << "no error";
+  } catch (const linework::models::ParseError& e) {
+    EXPECT_EQ(std::string(e.what()),
+              file + ":3:16: bolt_features: 'projected' is not hardware or images");
+  }
+  writeText(file, "format: linework-system\nversion: 1\nbolt_features: images\n");
+  EXPECT_EQ(ls::SystemConfig::load(file).bolt_features, "images");
+  writeText(file, "format: linework-system\nversion: 1\n");
+  EXPECT_EQ(ls::SystemConfig::load(file).bolt_features, "hardware");
+}
+
 // The hardware is named in system.yaml (`hardware:`) and chosen by name; a wrong name says
 // where and what is expected, and "sim" in a build without the simulation says so.
 TEST(SystemHardware, TheHardwareIsSimOrReplayByName) {

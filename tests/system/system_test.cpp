@@ -7,6 +7,7 @@
 #include <thread>
 
 #include <linework/agents/agent.hpp>
+#include <linework/calibration/calibration_file.hpp>
 #include <linework/datasets/dataset.hpp>
 #include <linework/datasets/estimates.hpp>
 #include <linework/datasets/evaluation.hpp>
@@ -251,6 +252,58 @@ TEST(SystemHost, HardwareAgentsMustShareAProcess) {
               "the hardware lives in one process: ArmController, VehicleController, "
               "VisionSystem and CGDisplay must be started together");
   }
+}
+
+// The regions of interest of the stereo camera of the seam reach the simulated camera
+// (also before its first grab, which makes it): a frame holds the set regions only (0
+// outside them), an empty pair gives whole frames again, and a region outside an image is
+// refused naming it, leaving the camera as it was.
+TEST(SystemHardware, RegionsOfInterestReachTheSimulatedCamera) {
+  namespace lm = linework::models;
+  ls::SystemConfig c;
+  c.perturbation_file = "";
+  const lm::RobotModel robot = lm::loadRobot(c.robot_file);
+  const lm::Environment env = lm::Environment::load(c.scene_file);
+  const lm::StereoRig rig =
+      linework::calibration::readStereoCalibration(robot.stereo->calibration_path).rig;
+  const auto hw = linework::sim_system::simHardwareFactory()(c, robot, env, rig);
+  lm::StereoCamera& camera = *hw->devices().stereo;
+  EXPECT_EQ(camera.setRegionsOfInterest({600, 10, 64, 64}, {}), lm::DeviceStatus::kInvalidInput);
+  EXPECT_EQ(camera.lastError(),
+            "SimStereoCamera: the left region of interest 64 x 64 at (600, 10) is not inside "
+            "the 640 x 480 image");
+  const lm::PixelRegion left{300, 200, 64, 48}, right{200, 210, 40, 30};
+  ASSERT_EQ(camera.setRegionsOfInterest(left, right), lm::DeviceStatus::kOk);
+  const auto grab = [&](lm::StereoFrame& f) {
+    for (int i = 0; i < 5; ++i)
+      if (camera.grab(f) == lm::DeviceStatus::kOk) return true;  // after the latency
+    return false;
+  };
+  lm::StereoFrame f;
+  ASSERT_TRUE(grab(f)) << camera.lastError();
+  const lm::PixelRegion set[2] = {left, right};
+  const lm::Image* images[2] = {&f.left, &f.right};
+  for (int k = 0; k < 2; ++k) {
+    EXPECT_EQ(f.region[k].x, set[k].x);
+    EXPECT_EQ(f.region[k].y, set[k].y);
+    EXPECT_EQ(f.region[k].width, set[k].width);
+    EXPECT_EQ(f.region[k].height, set[k].height);
+    const lm::Image& im = *images[k];
+    double inside = 0, outside = 0;
+    for (int y = 0; y < im.height; ++y)
+      for (int x = 0; x < im.width; ++x) {
+        const bool in = x >= set[k].x && x < set[k].x + set[k].width && y >= set[k].y &&
+                        y < set[k].y + set[k].height;
+        const double v = im.data[(size_t(y) * im.width + x) * im.channels];
+        (in ? inside : outside) += v;
+      }
+    EXPECT_EQ(outside, 0.0) << "camera " << k;
+    EXPECT_GT(inside / (set[k].width * set[k].height), 20.0) << "camera " << k;  // the scene
+  }
+  ASSERT_EQ(camera.setRegionsOfInterest({}, {}), lm::DeviceStatus::kOk);
+  ASSERT_TRUE(grab(f)) << camera.lastError();
+  EXPECT_TRUE(f.region[0].empty());
+  EXPECT_TRUE(f.region[1].empty());
 }
 
 TEST(SystemReport, EncodesAndDecodesTheTaskReport) {

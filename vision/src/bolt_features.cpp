@@ -175,10 +175,14 @@ struct LineFit {
   int n = 0;
 };
 
-/// Least squares t = a + b s with one pass of rejection (file step 2).
+/// Least squares t = a + b s, refitted without the points beyond max(3 sigma, 0.3 px)
+/// until none is rejected (at most kPasses fits); sigma = 1.4826 median |r| (the MAD), so
+/// that a run of points on another edge (a finger, a background edge) does not inflate the
+/// scale that is to reject it (file step 2).
 bool fitLine(const std::vector<Eigen::Vector2d>& st, LineFit& out) {
+  constexpr int kPasses = 4;
   std::vector<Eigen::Vector2d> pts = st;
-  for (int pass = 0; pass < 2; ++pass) {
+  for (int pass = 0; pass < kPasses; ++pass) {
     if (pts.size() < 3) return false;
     Eigen::MatrixXd A(pts.size(), 2);
     Eigen::VectorXd y(pts.size());
@@ -191,11 +195,14 @@ bool fitLine(const std::vector<Eigen::Vector2d>& st, LineFit& out) {
     const Eigen::VectorXd r = y - A * x;
     out.a = x(0), out.b = x(1), out.n = int(pts.size());
     out.rms = std::sqrt(r.squaredNorm() / std::max<double>(1, double(pts.size()) - 2));
-    if (pass == 1) break;
-    const double limit = std::max(3 * out.rms, 0.3);
+    std::vector<double> mag(size_t(r.size()));
+    for (Eigen::Index i = 0; i < r.size(); ++i) mag[size_t(i)] = std::abs(r(i));
+    std::nth_element(mag.begin(), mag.begin() + long(mag.size() / 2), mag.end());
+    const double limit = std::max(3 * 1.4826 * mag[mag.size() / 2], 0.3);
     std::vector<Eigen::Vector2d> kept;
     for (size_t i = 0; i < pts.size(); ++i)
-      if (std::abs(r(i)) <= limit) kept.push_back(pts[i]);
+      if (std::abs(r(Eigen::Index(i))) <= limit) kept.push_back(pts[i]);
+    if (kept.size() == pts.size() || pass + 1 == kPasses) break;  // out is this fit's
     pts.swap(kept);
   }
   return true;

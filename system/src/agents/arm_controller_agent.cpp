@@ -15,6 +15,7 @@
 #include <linework/servo/move_p.hpp>
 #include <linework/servo/move_vf.hpp>
 #include <linework/servo/pose_streamer.hpp>
+#include <linework/vision/bolt_features.hpp>
 
 #include "../pictures.hpp"
 #include "../run_recorder.hpp"
@@ -154,9 +155,11 @@ class ArmControllerAgent final : public HostedAgent {
                        const tasks::CancelToken& cancel) {
     if (const std::string why = cannotMove("MoveVF"); !why.empty())
       return CommandResult::failure(why);
-    if (!hw_.bolt_features)
-      return CommandResult::failure("MoveVF: " + hw_.name + " has no bolt feature source");
     if (!env_.rig) return CommandResult::failure("MoveVF: no stereo calibration");
+    std::optional<vision::StereoBoltFeatures> from_images;
+    std::string why_no_features;
+    models::ServoFeatureSource* const source = boltFeatures(from_images, why_no_features);
+    if (!source) return CommandResult::failure("MoveVF: " + why_no_features);
     const std::string hole = line.word("target");
     servo::PoseStreamerOptions so;
     so.period_s = hw_.camera_period_s;  // one camera frame
@@ -165,11 +168,11 @@ class ArmControllerAgent final : public HostedAgent {
     servo::PoseStreamer streamer(dbs_.robot, *hw_.arm, tip_, so);
     if (streamer.start() != servo::StreamStatus::kOk)
       return CommandResult::failure("MoveVF: cannot start the arm stream: " + streamer.lastError());
-    models::ServoFeatureSource* features = hw_.bolt_features;
+    models::ServoFeatureSource* features = source;
     std::optional<RecordedFeatures> recorded;
     if (env_.recorder) {
       env_.recorder->beginMoveVF();
-      features = &recorded.emplace(*hw_.bolt_features, *hw_.clock, *env_.recorder, tip_, hole);
+      features = &recorded.emplace(*source, *hw_.clock, *env_.recorder, tip_, hole);
     }
     if (features->start() != models::DeviceStatus::kOk)
       return CommandResult::failure("MoveVF: the bolt features cannot start: " +
@@ -201,6 +204,44 @@ class ArmControllerAgent final : public HostedAgent {
                      "t_s error_px (MoveVF image error, RMS of 8 coordinates)", rows);
     }
     return r;
+  }
+
+  /// MoveVF's bolt points (SystemConfig::bolt_features): the hardware's own source, or the
+  /// bolt measured in the stereo camera's frames, predicted from this agent's Robot DB at
+  /// the arm's measured joints (the platform as the DB has it). nullptr with `why`.
+  models::ServoFeatureSource* boltFeatures(std::optional<vision::StereoBoltFeatures>& images,
+                                           std::string& why) {
+    if (env_.config.bolt_features != "images") {
+      if (!hw_.bolt_features) why = hw_.name + " has no bolt feature source";
+      return hw_.bolt_features;
+    }
+    if (!hw_.stereo) {
+      why = "bolt_features: images, but " + hw_.name + " has no stereo camera";
+      return nullptr;
+    }
+    try {
+      const vision::BoltShape shape = vision::BoltShape::fromRobot(dbs_.robot);
+      auto kin = std::make_shared<const models::Kinematics>(dbs_.robot);
+      const Eigen::VectorXd q_platform = kin->platformPositions(dbs_.robot.state);
+      const std::string camera = dbs_.robot.stereo->frame;
+      models::Arm* arm = hw_.arm;
+      const std::string tip = tip_;
+      auto predict = [kin, q_platform, camera, arm, tip](Eigen::Isometry3d& T_left_tip,
+                                                         std::string& reason) {
+        models::ArmState s;
+        if (arm->read(s) != models::DeviceStatus::kOk) {
+          reason = "the arm's joints: " + arm->lastError();
+          return false;
+        }
+        T_left_tip = kin->fkWorld(q_platform, s.position, camera).inverse() *
+                     kin->fkWorld(q_platform, s.position, tip);
+        return true;
+      };
+      return &images.emplace(*hw_.stereo, *env_.rig, shape, std::move(predict));
+    } catch (const std::exception& e) {
+      why = std::string("the bolt cannot be measured in the images: ") + e.what();
+      return nullptr;
+    }
   }
 
   /// Aligned: the images say the tip is on the hole axis, approach_m before the entry. That

@@ -168,6 +168,11 @@ struct SystemConfig {
   /// The hardware of the hardware agents: "sim" (the simulation) or "replay:DIR" (a
   /// recording); system.yaml `hardware:`, `linework run --hardware`.
   std::string hardware = "sim";
+  /// What MoveVF servoes on: "hardware" (the hardware's own bolt feature source; in
+  /// simulation the projected true points, a test oracle) or "images" (the ArmController
+  /// measures the bolt in the stereo camera's frames, vision::StereoBoltFeatures, from its
+  /// Robot DB's prediction). system.yaml `bolt_features:`, `linework run --bolt-features`.
+  std::string bolt_features = "hardware";
   std::string perturbation_file = "sim/perturbations/default.yaml";  ///< "" = none.
   std::uint64_t seed = 1;
   /// Pace the simulation to the wall clock (sim time never ahead of wall time).

@@ -25,11 +25,12 @@
 //  2. Edges. Cross-sections every 0.5 px along the shank from beyond the chamfer give, on
 //     each side, the sub-pixel peak of |g . n| within +-1.5 px of the predicted edge
 //     (a parabola through the best sample and its neighbours, 0.25 px apart). Each side's
-//     points are fitted with a line t = a + b s in the (d, n) frame, by least squares with
-//     one pass rejecting residuals above max(3 rms, 0.3 px). The axis is the mid-line of
-//     the two; the shank's width at the middle section must be within width_tolerance
-//     of 2 k r (a background edge paired with one silhouette edge has another width).
-//     The axis' standard error across the line is sqrt(var_+ / n_+ + var_- / n_-) / 2.
+//     points are fitted with a line t = a + b s in the (d, n) frame, by least squares
+//     refitted without residuals above max(3 sigma, 0.3 px), sigma the residuals' MAD
+//     scale (1.4826 median |r|), until none is rejected (at most 4 fits). The axis is the mid-line
+//     of the two; the shank's width at the middle section must be within width_tolerance of 2 k r
+//     (a background edge paired with one silhouette edge has another width). The axis' standard
+//     error across the line is sqrt(var_+ / n_+ + var_- / n_-) / 2.
 //  3. End. Along the fitted axis the peak of |g . d| (averaged over three lines at 0 and
 //     +-0.4 k r across) from 3 px before to 2 px beyond the searched end (behind the
 //     shank are the fingers, whose edge must not be taken) is the silhouette's end; under
