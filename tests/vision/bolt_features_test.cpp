@@ -164,3 +164,106 @@ TEST(BoltFeatures, ShapeComesFromTheRobotsHeldObject) {
   EXPECT_DOUBLE_EQ(s.shank_radius_m, 0.008);
   EXPECT_DOUBLE_EQ(s.chamfer_m, 0.0015);
 }
+
+namespace {
+
+/// A stereo camera that shows the synthetic bolt at `T_left_tip` (whole frames) and keeps
+/// the regions of interest it was given.
+class SyntheticBoltCamera final : public lw::models::StereoCamera {
+ public:
+  Eigen::Isometry3d T_left_tip = boltPose();
+  lw::models::PixelRegion regions[2];
+  const lw::models::StereoRig& rig() const override { return rig_; }
+  lw::models::DeviceStatus grab(lw::models::StereoFrame& frame) override {
+    frame = renderPair(T_left_tip, 0.0);
+    frame.index = index_++;
+    return lw::models::DeviceStatus::kOk;
+  }
+  lw::models::DeviceStatus setRegionsOfInterest(const lw::models::PixelRegion& left,
+                                                const lw::models::PixelRegion& right) override {
+    regions[0] = left, regions[1] = right;
+    return lw::models::DeviceStatus::kOk;
+  }
+  std::string lastError() const override { return ""; }
+
+ private:
+  lw::models::StereoRig rig_ = testRig();
+  std::int64_t index_ = 0;
+};
+
+bool holds(const lw::models::PixelRegion& r, const Eigen::Vector2d& px) {
+  return px.x() >= r.x && px.y() >= r.y && px.x() < r.x + r.width && px.y() < r.y + r.height;
+}
+
+}  // namespace
+
+// The source over a camera. The kinematic prediction is 12 mm off the true bolt, across
+// its image axis (4.4 px at 1.5 m: inside the acquisition search of 14 px, outside the
+// tracking search of 2 px); the first frame measures the bolt within the synthetic budget
+// above (0.15 px at the tip) and the camera's regions move onto it. The arm then moves the
+// bolt 30 mm across (11 px), the prediction moving with it (the same kinematic error): the
+// correction of the last frame and the arm's motion fed forward put the 2 px search on it.
+// Control: a source that has no correction (a fresh one searching 2 px) loses that frame.
+// A bolt gone from view is a lost frame with the reason, a prediction that fails is a
+// fault naming it, and stop() gives the camera its whole images back.
+TEST(StereoBoltFeatures, FollowsTheBoltAndFeedsTheArmsMotionForward) {
+  SyntheticBoltCamera camera;
+  const lw::models::StereoRig rig = testRig();
+  // Across the bolt's image axis: perpendicular to the axis and to the viewing ray.
+  const Eigen::Vector3d across =
+      boltPose().linear().col(2).cross(boltPose().translation()).normalized();
+  const Eigen::Vector3d kinematic_error = 0.012 * across;
+  Eigen::Vector3d arm_motion = Eigen::Vector3d::Zero();
+  bool predict_fails = false;
+  const auto predict = [&](Eigen::Isometry3d& T, std::string& why) {
+    if (predict_fails) {
+      why = "the arm's joints: read failed";
+      return false;
+    }
+    T = camera.T_left_tip;
+    T.translation() = boltPose().translation() + arm_motion + kinematic_error;
+    return true;
+  };
+  lw::vision::StereoBoltFeaturesOptions options;
+  options.measure.search_px = 2.0;
+  options.acquire_search_px = 14.0;
+  lw::vision::StereoBoltFeatures source(camera, rig, kShape, predict, options);
+  EXPECT_EQ(source.sourceName(), "images");
+  ASSERT_EQ(source.start(), lw::models::DeviceStatus::kOk) << source.lastError();
+  const auto check = [&](const char* when) {
+    lw::vision::BoltImagePoints points;
+    ASSERT_EQ(source.measure(points), lw::models::DeviceStatus::kOk)
+        << when << ": " << source.lastError();
+    const Eigen::Vector3d tip = camera.T_left_tip.translation();
+    const Eigen::Vector2d true_tip[2] = {*rig.left.project(tip),
+                                         *rig.right.project(rig.T_right_left() * tip)};
+    for (int c = 0; c < 2; ++c) {
+      EXPECT_LT((points.tip_px[c] - true_tip[c]).norm(), 0.15) << when << ", camera " << c;
+      EXPECT_TRUE(holds(camera.regions[c], true_tip[c])) << when << ", camera " << c;
+    }
+  };
+  check("first frame");
+  arm_motion = 0.03 * across;
+  camera.T_left_tip.translation() = boltPose().translation() + arm_motion;
+  check("after the arm moved");
+
+  lw::vision::StereoBoltFeaturesOptions narrow = options;
+  narrow.acquire_search_px = 2.0;
+  lw::vision::StereoBoltFeatures uncorrected(camera, rig, kShape, predict, narrow);
+  ASSERT_EQ(uncorrected.start(), lw::models::DeviceStatus::kOk);
+  lw::vision::BoltImagePoints points;
+  EXPECT_EQ(uncorrected.measure(points), lw::models::DeviceStatus::kNoData);
+
+  camera.T_left_tip.translation().y() += 0.12;  // 44 px away: the bolt is not where predicted
+  EXPECT_EQ(source.measure(points), lw::models::DeviceStatus::kNoData);
+  EXPECT_EQ(source.lastError().rfind("bolt, left image: no bolt within 2 px of the prediction", 0),
+            0u)
+      << source.lastError();
+  predict_fails = true;
+  EXPECT_EQ(source.measure(points), lw::models::DeviceStatus::kFault);
+  EXPECT_EQ(source.lastError(),
+            "bolt features: no prediction of the bolt: the arm's joints: read failed");
+  source.stop();
+  EXPECT_TRUE(camera.regions[0].empty());
+  EXPECT_TRUE(camera.regions[1].empty());
+}
