@@ -16,6 +16,7 @@ linework_add_module(servo
     src/pose_streamer.cpp
     src/move_vf.cpp
     src/move_vf_geometry.cpp
+    src/move_vf_error.cpp
     src/move_fc.cpp
   PUBLIC_DEPS linework::models linework::vision
   PRIVATE_DEPS orocos-kdl ${VISP_LIBRARIES})

@@ -81,6 +81,8 @@ linework_add_test(servo_pose_streamer_test SOURCES servo/pose_streamer_test.cpp
                   DEPS linework::servo linework::sim LABELS servo)
 linework_add_test(apps_tasks_teach_cli_test SOURCES apps/tasks_teach_cli_test.cpp LABELS apps RUNS_CLI)
 
+linework_add_test(servo_move_vf_error_test SOURCES servo/move_vf_error_test.cpp
+                  DEPS linework::servo LABELS servo)
 linework_add_test(servo_move_vf_test SOURCES servo/move_vf_test.cpp
                   DEPS linework::servo linework::sim linework::calibration LABELS servo)
 linework_add_test(apps_tune_vf_cli_test SOURCES apps/tune_vf_cli_test.cpp LABELS apps RUNS_CLI)

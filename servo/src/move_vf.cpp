@@ -495,6 +495,8 @@ MoveVFSummary MoveVF::run(const MoveVFRequest& request, PoseStreamer& streamer,
           s.final_error_px = rmsPx(e, px_scale);
           s.final_controllable_error_px = rmsPx(P * e, px_scale);
           s.final_standard_error_px = se_px;
+          s.final_tip_covariance_left_m2 =
+              (Jp * (C / mean.n) * Jp.transpose()).topLeftCorner<3, 3>();
           s.history.push_back(
               {s.duration_s, s.final_error_px, s.final_controllable_error_px, 0.0, se_px, true});
           const bool precise = se_px <= request.settle_error_px;

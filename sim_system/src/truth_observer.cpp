@@ -136,6 +136,15 @@ void TruthObserver::scoreMoveVF(const tasks::CommandLine& line, const TruthSampl
   add(r, "true_axis_angle_deg",
       angleBetween(T_hole_tip.linear().col(2), Eigen::Vector3d::UnitZ()) / kDeg);
   add(r, "true_standoff_mm", -1e3 * p.z());
+  // MoveVF's own prediction of that error: the normalised estimation error squared,
+  // 2 degrees of freedom (expected value 2 when the prediction is right).
+  const Eigen::Vector3d c = vector3(r, "predicted_axis_cov_mm2");
+  if (c.allFinite()) {
+    Eigen::Matrix2d cov;
+    cov << c(0), c(1), c(1), c(2);
+    const Eigen::Vector2d e_mm = 1e3 * p.head<2>();
+    if (cov.determinant() > 0) add(r, "true_axis_nees", e_mm.dot(cov.ldlt().solve(e_mm)));
+  }
   const double t_start = number(r, "t_start_s");
   add(r, "true_overshoot_pct",
       overshoot(T_world_hole, line.number("approach"), t_start, number(r, "t_end_s")));

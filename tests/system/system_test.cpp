@@ -147,6 +147,14 @@ TEST(SystemRun, MovePBackAndInAgainAfterMoveVF) {
   const lt::TaskReport& r = out.trials.at(0).report;
   ASSERT_EQ(r.status, lt::TaskStatus::Succeeded) << r.summary();
   EXPECT_GT(value(r.records[2], "hole_update_mm"), 1.0);
+  // MoveVF's predicted error across the axis (servo/move_vf_error.hpp): the across part of
+  // Find's centre covariance is at most its whole (sigma_mm = sqrt of its trace); the axis
+  // term adds the 20 mm approach times Find's axis error (under 0.5 deg here: 0.17 mm) and
+  // the bolt's settled share (under 0.1 mm); the truth observer scores it (NEES >= 0).
+  const double predicted = value(r.records[2], "predicted_axis_sigma_mm");
+  EXPECT_GT(predicted, 0.0);
+  EXPECT_LT(predicted, std::hypot(value(r.records[0], "sigma_mm"), 0.17, 0.1));
+  EXPECT_GE(value(r.records[2], "true_axis_nees"), 0.0);
   EXPECT_NEAR(value(r.records[3], "path_length_mm"), 50.0, 0.05);
   EXPECT_NEAR(value(r.records[4], "path_length_mm"), 50.0, 0.05);
 }

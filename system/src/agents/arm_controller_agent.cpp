@@ -14,6 +14,7 @@
 #include <linework/servo/move_fc.hpp>
 #include <linework/servo/move_p.hpp>
 #include <linework/servo/move_vf.hpp>
+#include <linework/servo/move_vf_error.hpp>
 #include <linework/servo/pose_streamer.hpp>
 #include <linework/vision/bolt_features.hpp>
 
@@ -188,6 +189,7 @@ class ArmControllerAgent final : public HostedAgent {
     r.message =
         detail::oneLine("MoveVF " + std::string(servo::toString(s.status)) + ": " + s.report());
     r.values.emplace_back("feature_source", features->sourceName());
+    if (s.ok()) addPredictedAxisError(hole, req, s, r);  // before the hole is re-placed
     if (s.ok()) replaceHole(agent, hole, req.approach_m, r);
     detail::addValue(r, "iterations", double(s.iterations), 0);
     detail::addValue(r, "final_error_px", s.final_error_px, 3);
@@ -204,6 +206,27 @@ class ArmControllerAgent final : public HostedAgent {
                      "t_s error_px (MoveVF image error, RMS of 8 coordinates)", rows);
     }
     return r;
+  }
+
+  /// MoveVF's predicted end error across the hole axis (servo/move_vf_error.hpp) in the
+  /// believed hole frame's x, y: predicted_axis_cov_mm2 = xx,xy,yy (mm^2) and
+  /// predicted_axis_sigma_mm = sqrt(trace). Nothing when the hole has no measured
+  /// covariance or MoveVF did not settle.
+  void addPredictedAxisError(const std::string& hole, const servo::MoveVFRequest& req,
+                             const servo::MoveVFSummary& s, CommandResult& r) const {
+    const auto it = dbs_.covariance.find(hole);
+    if (it == dbs_.covariance.end()) return;
+    const Eigen::Matrix3d R_world_left =
+        dbs_.T_base_world().linear().transpose() * req.T_base_left.linear();
+    const std::optional<Eigen::Matrix2d> cov = servo::predictedAxisCovariance(
+        dbs_.env.worldPose(hole), it->second, req.approach_m,
+        R_world_left * s.final_tip_covariance_left_m2 * R_world_left.transpose());
+    if (!cov) return;
+    const Eigen::Matrix2d mm2 = 1e6 * *cov;
+    r.values.emplace_back(
+        "predicted_axis_cov_mm2",
+        detail::exact(mm2(0, 0)) + "," + detail::exact(mm2(0, 1)) + "," + detail::exact(mm2(1, 1)));
+    detail::addValue(r, "predicted_axis_sigma_mm", std::sqrt(mm2.trace()), 3);
   }
 
   /// MoveVF's bolt points (SystemConfig::bolt_features): the hardware's own source, or the

@@ -133,6 +133,7 @@
 
 #include <Eigen/Geometry>
 #include <functional>
+#include <limits>
 #include <string>
 #include <string_view>
 #include <vector>
@@ -217,6 +218,15 @@ struct MoveVFSummary {
   int settle_frames = 0;                 ///< Frames averaged in the settle phase.
   int settle_corrections = 0;            ///< Corrections commanded in the settle phase.
   double final_standard_error_px = 0.0;  ///< Of the averaged controllable error (settle), px.
+  /// The covariance of the tip's place against the goal that the images put it at, from
+  /// the last settle decision: J+ (C / n) J+^T (C the per-frame covariance of the 8
+  /// features, n the frames averaged, J+ as in the control law), its translation block in
+  /// the believed left camera frame, m^2. What it leaves out: the hole measurement (the
+  /// goal's own error, request.T_left_hole), biases of the features (a static scene's
+  /// detector bias does not average away), the last correction's execution error (10 % of
+  /// a step that is itself within the standard error). NaN without a settle phase.
+  Eigen::Matrix3d final_tip_covariance_left_m2 =
+      Eigen::Matrix3d::Constant(std::numeric_limits<double>::quiet_NaN());
   std::vector<MoveVFSample> history;
   bool ok() const { return status == MoveVFStatus::kAligned; }
   std::string report() const;  ///< One line.

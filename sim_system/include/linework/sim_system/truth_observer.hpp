@@ -22,6 +22,9 @@
 //           sight), true_input_axis_error_deg   MoveVF's hole input (hole_input_left_m,
 //                                  hole_input_axis_left) against a perfect Find at the
 //                                  start (sim::measureHoleForServo without noise)
+//           true_axis_nees         e^T S^-1 e, e the true tip's x, y in the true hole frame
+//                                  (mm) and S MoveVF's predicted_axis_cov_mm2 (2 degrees
+//                                  of freedom: mean 2 over trials when S is right)
 //   MoveFC  true_depth_mm          true tip past the true entry at the end
 //           true_peak_contact_force_N   largest contact force on the bolt in the command
 #pragma once
