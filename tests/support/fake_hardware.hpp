@@ -87,6 +87,8 @@ class FakeHardware final : public system::HardwareInstance,
   /// The true bolt sits `offset_m` (in the model's tip frame) from where the model has it:
   /// MoveVF then has something to correct, and re-places the hole by about that much.
   void setBoltOffset(const Eigen::Vector3d& offset_m) { bolt_offset_m_ = offset_m; }
+  /// Hardware without a stereo camera (a MoveVF on the images must say so).
+  void removeStereo() { set_.stereo = nullptr; }
   void setCanMove(bool can, const std::string& why) {
     set_.can_move = can;
     set_.why_not_moving = why;

@@ -42,20 +42,23 @@ struct FakeRun {
   std::unique_ptr<la::AgentLink> tester;  ///< One link: a name is registered once.
 
   FakeRun(const std::string& task, const std::string& sheet, bool can_move = true,
-          const Eigen::Vector3d& bolt_offset_m = Eigen::Vector3d::Zero()) {
+          const Eigen::Vector3d& bolt_offset_m = Eigen::Vector3d::Zero(),
+          const std::string& bolt_features = "hardware", bool with_stereo = true) {
     writeText(dir / ("TaskOrder_" + task + ".txt"), sheet);
     config.task_db = dir.string();
     config.pictures = false;
+    config.bolt_features = bolt_features;
     std::vector<std::string> names;
     for (const auto& n : ls::agentNames())
       if (n != "Man-machineInterface") names.push_back(n);
     host = std::make_unique<ls::AgentHost>(
         config, names, true, nullptr,
-        [this, can_move, bolt_offset_m](
+        [this, can_move, bolt_offset_m, with_stereo](
             const ls::SystemConfig&, const linework::models::RobotModel& robot,
             const linework::models::Environment& env, const linework::models::StereoRig& rig) {
           auto hw = std::make_unique<FakeHardware>(robot, env, rig);
           if (!can_move) hw->setCanMove(false, "the hardware is a test's recording");
+          if (!with_stereo) hw->removeStereo();
           hw->setBoltOffset(bolt_offset_m);
           fake = hw.get();
           return std::unique_ptr<ls::HardwareInstance>(std::move(hw));
@@ -115,6 +118,32 @@ TEST(AgentsOnFakeHardware, MovePAfterMoveVFAndEveryDbAgreesOnTheHole) {
   ASSERT_EQ(reference.size(), 2u);  // name, T_world; MoveVF's update has no covariance
   for (const char* agent : {"ArmController", "VisionSystem", "CGDisplay", "VehicleController"})
     EXPECT_EQ(r.query(agent, "Hole_RoadSide_CrossArm"), reference) << agent;
+}
+
+// MoveVF on the images (bolt_features: images) measures the bolt in the stereo frames: on
+// hardware without a stereo camera it is refused before anything moves, naming the
+// hardware; on frames where no bolt is to be seen (the fake camera's uniform grey: a bolt
+// missing from the gripper) every frame is lost, and after the sheet's max_lost_frames the
+// arm stops with the measurement's reason.
+TEST(AgentsOnFakeHardware, MoveVFOnImagesWithoutACameraOrABoltStopsWithTheReason) {
+  const std::string sheet =
+      "MoveVF/RobotArm/Hole_RoadSide_CrossArm/Constant/1.0/0/0/200/0.02/5/2/30000/2/10\n";
+  {
+    FakeRun r("NoCamera", sheet, true, Eigen::Vector3d::Zero(), "images", false);
+    const lt::TaskReport report = r.run("NoCamera");
+    ASSERT_EQ(report.status, lt::TaskStatus::Failed);
+    EXPECT_EQ(report.records.at(0).message,
+              "MoveVF: bolt_features: images, but fake hardware has no stereo camera");
+    EXPECT_EQ(r.fake->arm().commands(), 0);
+  }
+  FakeRun r("NoBolt", sheet, true, Eigen::Vector3d::Zero(), "images");
+  const lt::TaskReport report = r.run("NoBolt");
+  ASSERT_EQ(report.status, lt::TaskStatus::Failed);
+  EXPECT_THAT(report.records.at(0).message,
+              HasSubstr("MoveVF features lost: features lost: MoveVF: features lost for 5 "
+                        "consecutive frames (bolt, left image: no bolt within 14 px of the "
+                        "prediction (best edge score 0.00 < min_contrast 4.00)); arm stopped"));
+  EXPECT_EQ(value(report.records.at(0), "feature_source"), "images");
 }
 
 // Find's update carries its covariance to every agent: Manual Find knows the triangulated
