@@ -4,7 +4,10 @@
 //   takes the bolt to 4 cm before the hole as the believed models place it, then F frames
 //   are grabbed (regions of interest, the default noise and latency) while the arm holds;
 //   vision::StereoBoltFeatures measures them from the believed kinematics' prediction.
-// Printed: the tip's and the tail point's pixel error against the TRUE pixels
+// Both axis methods of measureBolt run on the same frames (each trial is set up twice, the
+// same seeded draw, noise and motion): the edges' mid-line (the default) and the shaded
+// shank model (BoltMeasureOptions::shank_model).
+// Printed per method: the tip's and the tail point's pixel error against the TRUE pixels
 // (sim::SimBoltFeatures::truePixels, the true points through the true cameras) per image,
 // p50 / p95 / max, whole and split into the part across the true image axis (what moves
 // the bolt off the hole's axis) and the part along it (what moves it along its axis); the rate of
@@ -50,6 +53,37 @@ void printSigned(const char* what, const std::vector<double>& v) {
   std::printf("  %-26s mean %+.3f  |.| p95 %.3f px\n", what, mean, bench::quantile(mag, 0.95));
 }
 
+struct Stats {
+  bool shank_model = false;
+  std::vector<double> err[2][2];                  // [camera][tip, tail]
+  std::vector<double> across[2][2], along[2][2];  // signed, px
+  std::vector<double> t_measure, t_frame;
+  std::map<std::string, int> lost_reasons;
+  int measured = 0, lost = 0;
+};
+
+void printStats(const Stats& m) {
+  std::printf(" axis from %s:\n",
+              m.shank_model ? "the shank model (shank_model)" : "the edges' mid-line (default)");
+  std::printf("  frames measured %d, lost %d (%.2f %%)\n", m.measured, m.lost,
+              100.0 * m.lost / std::max(1, m.measured + m.lost));
+  for (const auto& [why, n] : m.lost_reasons) std::printf("    lost %4d: %s\n", n, why.c_str());
+  const char* camera_name[2] = {"left", "right"};
+  const char* point_name[2] = {"tip", "tail"};
+  for (int c = 0; c < 2; ++c) {
+    for (int k = 0; k < 2; ++k) {
+      const std::string what = std::string(camera_name[c]) + " " + point_name[k];
+      print((what + " |err|").c_str(), m.err[c][k]);
+      printSigned((what + " across").c_str(), m.across[c][k]);
+      printSigned((what + " along").c_str(), m.along[c][k]);
+    }
+  }
+  std::printf("  measureBolt per stereo pair: median %.3f ms (one core)\n",
+              bench::quantile(m.t_measure, 0.5));
+  std::printf("  windowed grab + measure per frame: median %.2f ms\n",
+              bench::quantile(m.t_frame, 0.5));
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -60,12 +94,21 @@ int main(int argc, char** argv) {
   const auto sc = apps::vf::loadScenario("models/robots/lw6_boom/robot.yaml",
                                          "models/scenes/pole_crossarm/environment.yaml", spec);
   const vision::BoltShape shape = vision::BoltShape::fromRobot(sc.robot);
-  std::vector<double> err[2][2];                  // [camera][tip, tail]
-  std::vector<double> across[2][2], along[2][2];  // signed, px
-  std::vector<double> t_measure, t_frame, t_grab_full;
-  std::map<std::string, int> lost_reasons;
-  int measured = 0, lost = 0, setups_failed = 0;
-  for (int k = 0; k < trials; ++k) {
+  Stats stats[2];
+  stats[1].shank_model = true;
+  std::vector<double> t_grab_full;
+  int setups_failed = 0;
+  for (int trial = 0; trial < 2 * trials; ++trial) {
+    const int k = trial / 2;
+    Stats& st_m = stats[trial % 2];
+    std::vector<double>(&err)[2][2] = st_m.err;
+    std::vector<double>(&across)[2][2] = st_m.across;
+    std::vector<double>(&along)[2][2] = st_m.along;
+    std::vector<double>& t_measure = st_m.t_measure;
+    std::vector<double>& t_frame = st_m.t_frame;
+    std::map<std::string, int>& lost_reasons = st_m.lost_reasons;
+    int& measured = st_m.measured;
+    int& lost = st_m.lost;
     const std::uint64_t seed = first + std::uint64_t(k);
     const sim::Perturbation p = sim::drawPerturbation(*sc.spec, seed, sc.robot, sc.scene);
     sim::World world = sim::World::build(
@@ -90,7 +133,7 @@ int main(int argc, char** argv) {
                                           world.step(10);
                                           return true;
                                         }).status != servo::MovePStatus::kDone) {
-      ++setups_failed;
+      if (trial % 2 == 0) ++setups_failed;
       continue;
     }
     sim::RendererOptions ro;
@@ -110,8 +153,10 @@ int main(int argc, char** argv) {
           kin.fkWorld(q_platform, s.position, "bolt_tip");
       return true;
     };
-    vision::StereoBoltFeatures source(camera, sc.rig, shape, predict);
-    if (k == 0) {  // the anchor: a whole rendered pair
+    vision::StereoBoltFeaturesOptions so;
+    so.measure.shank_model = st_m.shank_model;
+    vision::StereoBoltFeatures source(camera, sc.rig, shape, predict, so);
+    if (trial == 0) {  // the anchor: a whole rendered pair
       models::StereoFrame whole;
       for (int i = 0; i < 3; ++i) {
         const auto a = Clock::now();
@@ -158,34 +203,20 @@ int main(int argc, char** argv) {
     Eigen::Isometry3d T;
     std::string why;
     predict(T, why);
-    const vision::BoltMeasurement m0 = vision::measureBolt(frame, sc.rig, T, shape, 0.05);
+    const vision::BoltMeasurement m0 =
+        vision::measureBolt(frame, sc.rig, T, shape, 0.05, so.measure);
     Eigen::Isometry3d T_start = T;
     if (m0.ok()) T_start.translation() = m0.tip_left_m;
     for (int i = 0; i < 5; ++i) {
       const auto a = Clock::now();
-      (void)vision::measureBolt(frame, sc.rig, T_start, shape, 0.05);
+      (void)vision::measureBolt(frame, sc.rig, T_start, shape, 0.05, so.measure);
       t_measure.push_back(ms(Clock::now() - a));
     }
   }
   std::printf("vision_bolt_features_bench: %d trials from seed %llu, %d frames each (%s)\n", trials,
               static_cast<unsigned long long>(first), frames, spec.c_str());
-  std::printf("  set-ups failed (MoveP): %d\n", setups_failed);
-  std::printf("  frames measured %d, lost %d (%.2f %%)\n", measured, lost,
-              100.0 * lost / std::max(1, measured + lost));
-  for (const auto& [why, n] : lost_reasons) std::printf("    lost %4d: %s\n", n, why.c_str());
-  const char* camera_name[2] = {"left", "right"};
-  const char* point_name[2] = {"tip", "tail"};
-  for (int c = 0; c < 2; ++c) {
-    for (int k = 0; k < 2; ++k) {
-      const std::string what = std::string(camera_name[c]) + " " + point_name[k];
-      print((what + " |err|").c_str(), err[c][k]);
-      printSigned((what + " across").c_str(), across[c][k]);
-      printSigned((what + " along").c_str(), along[c][k]);
-    }
-  }
-  std::printf("  measureBolt per stereo pair: median %.3f ms (one core)\n",
-              bench::quantile(t_measure, 0.5));
-  std::printf("  windowed grab + measure per frame: median %.2f ms; whole pair grab %.2f ms\n",
-              bench::quantile(t_frame, 0.5), bench::quantile(t_grab_full, 0.5));
+  std::printf("  set-ups failed (MoveP): %d; a whole rendered pair (the anchor): %.2f ms\n",
+              setups_failed, bench::quantile(t_grab_full, 0.5));
+  for (const Stats& m : stats) printStats(m);
   return 0;
 }

@@ -8,6 +8,7 @@ linework_add_module(vision
     src/hole_detection.cpp
     src/find.cpp
     src/bolt_features.cpp
+    src/bolt_shank_fit.cpp
     # model-based tracking, AprilTag poses, overlays
     src/tracker.cpp
     src/tracker_visp.cpp

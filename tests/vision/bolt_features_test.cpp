@@ -267,3 +267,41 @@ TEST(StereoBoltFeatures, FollowsTheBoltAndFeedsTheArmsMotionForward) {
   EXPECT_TRUE(camera.regions[0].empty());
   EXPECT_TRUE(camera.regions[1].empty());
 }
+
+// Step 2b, the shank model, on the synthetic bolt (flat grey 170 on 90: the model's
+// shading terms fit it with k1 = k2 = 0; the 4 x 4 coverage is a 1 px box blur, which
+// with the bilinear sampling of the fit is sigma ~0.5 px against the held 0.45). Each
+// image's axis line against the true projected axis, across it, at the tip and 10 px
+// behind: the coverage quantises grey levels to 5 (80 / 16), 1.4 rms, over ~200 samples
+// of 80 grey levels of contrast: ~0.01 px; 0.05 px allows the blur's shape mismatch.
+TEST(BoltFeatures, ShankModelPutsTheAxisOnTheSyntheticBolt) {
+  const lw::models::StereoRig rig = testRig();
+  const Eigen::Isometry3d T_true = boltPose();
+  const lw::models::StereoFrame frame = renderPair(T_true, 0.0);
+  Eigen::Isometry3d T_pred = T_true;
+  T_pred.translation() += Eigen::Vector3d(0.003, -0.002, 0.001);
+  lw::vision::BoltMeasureOptions o;
+  o.shank_model = true;
+  const lw::vision::BoltMeasurement m =
+      lw::vision::measureBolt(frame, rig, T_pred, kShape, 0.05, o);
+  ASSERT_TRUE(m.ok()) << m.message;
+  const Eigen::Isometry3d T_cam[2] = {T_true, rig.T_right_left() * T_true};
+  const lw::models::PinholeCamera* cams[2] = {&rig.left, &rig.right};
+  for (int c = 0; c < 2; ++c) {
+    const Eigen::Vector2d tip = *cams[c]->project(T_cam[c].translation());
+    const Eigen::Vector2d back = *cams[c]->project(T_cam[c] * Eigen::Vector3d(0, 0, -0.02));
+    const Eigen::Vector2d d = (tip - back).normalized();
+    const Eigen::Vector2d n(-d.y(), d.x());
+    const lw::vision::BoltImageFit& f = m.fit[c];
+    EXPECT_GT(f.model_sections, 3) << "camera " << c;
+    for (double s : {0.0, 10.0}) {
+      const Eigen::Vector2d q = f.axis_point_px - s * f.axis_dir;
+      EXPECT_LT(std::abs((q - tip).dot(n)), 0.05) << "camera " << c << ", " << s << " px back";
+    }
+  }
+  o.max_model_rms = -1;
+  EXPECT_EQ(o.validate(), "BoltMeasureOptions: max_model_rms must be > 0");
+  o.max_model_rms = 6;
+  o.shank_blur_px = 0;
+  EXPECT_EQ(o.validate(), "BoltMeasureOptions: shank_blur_px must be > 0");
+}

@@ -11,6 +11,8 @@
 #include <linework/models/number_text.hpp>
 #include <linework/vision/bolt_features.hpp>
 
+#include "bolt_shank_fit.hpp"
+
 namespace linework::vision {
 
 namespace {
@@ -22,7 +24,20 @@ std::string num(double v, int digits = 2) { return models::fixedText(v, digits);
 /// The gradient of one image's window, in window pixels; sample() takes raw pixels.
 struct Gradient {
   cv::Rect window;
+  cv::Mat grey;    // CV_32F, grey levels
   cv::Mat gx, gy;  // CV_32F, grey levels per px
+
+  /// Bilinear grey level at raw pixel p; false outside the window.
+  bool greyAt(const Eigen::Vector2d& p, double& v) const {
+    const double x = p.x() - window.x, y = p.y() - window.y;
+    if (!(x >= 0 && y >= 0 && x < window.width - 1 && y < window.height - 1)) return false;
+    const int x0 = int(x), y0 = int(y);
+    const double fx = x - x0, fy = y - y0;
+    const float* r0 = grey.ptr<float>(y0) + x0;
+    const float* r1 = grey.ptr<float>(y0 + 1) + x0;
+    v = (1 - fy) * ((1 - fx) * r0[0] + fx * r0[1]) + fy * ((1 - fx) * r1[0] + fx * r1[1]);
+    return true;
+  }
 
   bool sample(const Eigen::Vector2d& p, Eigen::Vector2d& g) const {
     const double x = p.x() - window.x, y = p.y() - window.y;
@@ -57,10 +72,9 @@ bool makeGradient(const models::Image& image, const models::PixelRegion& readout
   } else {
     grey = full(box);
   }
-  cv::Mat f;
-  grey.convertTo(f, CV_32F);
-  cv::Sobel(f, out.gx, CV_32F, 1, 0, 3, 1.0 / 8.0);
-  cv::Sobel(f, out.gy, CV_32F, 0, 1, 3, 1.0 / 8.0);
+  grey.convertTo(out.grey, CV_32F);
+  cv::Sobel(out.grey, out.gx, CV_32F, 1, 0, 3, 1.0 / 8.0);
+  cv::Sobel(out.grey, out.gy, CV_32F, 0, 1, 3, 1.0 / 8.0);
   out.window = box;
   return true;
 }
@@ -236,7 +250,7 @@ std::string fitImage(const Gradient& g, const Predicted2D& p, const BoltMeasureO
         line[k].n < o.min_edge_points)
       return "too few points on the " + std::string(k == 0 ? "+n" : "-n") + " edge (" +
              std::to_string(side[k].size()) + " < " + std::to_string(o.min_edge_points) + ")";
-    if (line[k].rms > o.max_edge_rms_px)
+    if (!o.shank_model && line[k].rms > o.max_edge_rms_px)  // the model has its own check
       return "edge residual " + num(line[k].rms) + " px > max_edge_rms_px " +
              num(o.max_edge_rms_px);
   }
@@ -245,8 +259,31 @@ std::string fitImage(const Gradient& g, const Predicted2D& p, const BoltMeasureO
   if (std::abs(width - 2 * hw) > o.width_tolerance * 2 * hw)
     return "shank " + num(width) + " px wide, expected " + num(2 * hw) + " px";
   // The axis in raw pixels: t_axis(s) = (a+ + a-)/2 + (b+ + b-)/2 s, s backwards from tip0.
-  const double a_axis = 0.5 * (line[0].a + line[1].a);
-  const double b_axis = 0.5 * (line[0].b + line[1].b);
+  double a_axis = 0.5 * (line[0].a + line[1].a);
+  double b_axis = 0.5 * (line[0].b + line[1].b);
+  if (o.shank_model) {  // step 2b: the shaded cylinder's axis instead of the edges' mid-line
+    detail::ShankSamples in;
+    in.grey = [&g](const Eigen::Vector2d& q, double& v) { return g.greyAt(q, v); };
+    in.origin = tip0;
+    in.d = p.d;
+    in.n = p.n;
+    in.radius_px = hw;
+    in.s_first = 1.0;
+    in.s_last = p.length_px - p.end_offset_px - 0.5;
+    in.blur_px = o.shank_blur_px;
+    detail::ShankFit sf;
+    sf.a = a_axis, sf.b = b_axis;
+    if (const std::string why = detail::fitShank(in, sf); !why.empty()) return why;
+    if (std::abs(sf.a - a_axis) > o.max_model_shift_px)
+      return "the shank model's axis is " + num(std::abs(sf.a - a_axis)) +
+             " px from the edges' (max_model_shift_px " + num(o.max_model_shift_px) + ")";
+    if (sf.rms > o.max_model_rms)
+      return "shank model residual " + num(sf.rms) + " grey levels > max_model_rms " +
+             num(o.max_model_rms);
+    a_axis = sf.a, b_axis = sf.b;
+    fit.model_rms = sf.rms;
+    fit.model_sections = sf.sections;
+  }
   Eigen::Vector2d dir = (p.d - b_axis * p.n).normalized();  // t grows by b per unit s back
   const Eigen::Vector2d n2(-dir.y(), dir.x());
   const Eigen::Vector2d on_axis = tip0 + a_axis * p.n;
@@ -308,6 +345,9 @@ std::string BoltMeasureOptions::validate() const {
     return "BoltMeasureOptions: min_plane_angle_rad must be in (0, pi/2)";
   if (!(max_tip_disagreement_m > 0) || !(max_prediction_error_m > 0))
     return "BoltMeasureOptions: max_tip_disagreement_m and max_prediction_error_m must be > 0";
+  if (!(max_model_shift_px > 0)) return "BoltMeasureOptions: max_model_shift_px must be > 0";
+  if (!(max_model_rms > 0)) return "BoltMeasureOptions: max_model_rms must be > 0";
+  if (!(shank_blur_px > 0)) return "BoltMeasureOptions: shank_blur_px must be > 0";
   return {};
 }
 
@@ -525,7 +565,7 @@ models::DeviceStatus StereoBoltFeatures::start() {
 }
 
 models::DeviceStatus StereoBoltFeatures::measure(BoltImagePoints& points) {
-  models::StereoFrame frame;
+  models::StereoFrame& frame = last_frame_;
   const models::DeviceStatus st = camera_.grab(frame);
   if (st != models::DeviceStatus::kOk) {
     last_error_ = "bolt features: no stereo frame: " + camera_.lastError();
@@ -538,6 +578,7 @@ models::DeviceStatus StereoBoltFeatures::measure(BoltImagePoints& points) {
     return models::DeviceStatus::kFault;
   }
   const Eigen::Isometry3d T_pred = correction_ * T_kin;
+  last_prediction_ = T_pred;
   BoltMeasureOptions o = options_.measure;
   if (!acquired_) o.search_px = options_.acquire_search_px;
   last_ = measureBolt(frame, rig_, T_pred, shape_, options_.tail_offset_m, o);

@@ -27,10 +27,20 @@
 //     (a parabola through the best sample and its neighbours, 0.25 px apart). Each side's
 //     points are fitted with a line t = a + b s in the (d, n) frame, by least squares
 //     refitted without residuals above max(3 sigma, 0.3 px), sigma the residuals' MAD
-//     scale (1.4826 median |r|), until none is rejected (at most 4 fits). The axis is the mid-line
-//     of the two; the shank's width at the middle section must be within width_tolerance of 2 k r
-//     (a background edge paired with one silhouette edge has another width). The axis' standard
-//     error across the line is sqrt(var_+ / n_+ + var_- / n_-) / 2.
+//     scale (1.4826 median |r|), until none is rejected (at most 4 fits). The axis is the
+//     mid-line of the two; the shank's width at the middle section must be within
+//     width_tolerance of 2 k r (a background edge paired with one silhouette edge has
+//     another width). The axis' standard error across the line is
+//     sqrt(var_+ / n_+ + var_- / n_-) / 2.
+// 2b. Shank model (shank_model; off by default). The edges' peaks are biased where the
+//     shading falls off toward the lit limb (the rendered bolt: 0.1-0.45 px toward its
+//     shadow side), so the axis can instead come from a fit of a blurred, shaded cylinder
+//     to the grey levels across the shank (vision/src/bolt_shank_fit.hpp: the across
+//     profile k0 + k1 u + k2 sqrt(1 - u^2) inside the known radius, a background per side
+//     and section, the camera's blur shank_blur_px), started from the edges' mid-line,
+//     with the sections grown from the tip until the gripper's fingers. A model axis more
+//     than max_model_shift_px from the edges', or a residual above max_model_rms, is
+//     implausible (the edges' residual is not checked then: the model's is).
 //  3. End. Along the fitted axis the peak of |g . d| (averaged over three lines at 0 and
 //     +-0.4 k r across) from 3 px before to 2 px beyond the searched end (behind the
 //     shank are the fingers, whose edge must not be taken) is the silhouette's end; under
@@ -92,6 +102,16 @@ struct BoltMeasureOptions {
   double min_plane_angle_rad = 0.05;
   double max_tip_disagreement_m = 0.004;
   double max_prediction_error_m = 0.06;
+  /// Step 2b: the axis from the shaded-cylinder fit of the grey levels instead of the
+  /// mid-line of the two edge lines. Off by default: in the rendered scene it removes most
+  /// of the across-axis bias but loses more frames (bench/vision_bolt_features_bench.cpp
+  /// prints both on the same frames; README "Benchmarks").
+  bool shank_model = false;
+  double max_model_shift_px = 1.0;  ///< Largest model axis shift from the edges', > 0.
+  double max_model_rms = 6.0;       ///< Grey levels, > 0.
+  /// The camera's blur (Gaussian sigma, px), > 0: the simulated camera's supersampling,
+  /// MSAA and resampling give about 0.45; a real camera's comes from its optics.
+  double shank_blur_px = 0.45;
   std::string validate() const;  ///< Empty when usable, else the reason.
 };
 
@@ -110,6 +130,8 @@ struct BoltImageFit {
   int edge_points = 0;         ///< Both sides, after rejection.
   /// The silhouette's end had contrast; false: tip_px is the prediction's, moved across.
   bool end_seen = false;
+  double model_rms = 0.0;  ///< Step 2b's residual, grey levels (0 without it).
+  int model_sections = 0;  ///< Step 2b's sections used.
 };
 
 struct BoltMeasurement {
@@ -166,8 +188,11 @@ class StereoBoltFeatures final : public ServoFeatureSource {
   std::string lastError() const override { return last_error_; }
   /// Whole images again (the regions of interest cleared).
   void stop();
-  /// The last frame's full result (for benchmarks and recordings).
+  /// The last frame's full result, the frame and the prediction it was measured from (for
+  /// benchmarks and recordings).
   const BoltMeasurement& lastMeasurement() const { return last_; }
+  const models::StereoFrame& lastFrame() const { return last_frame_; }
+  const Eigen::Isometry3d& lastPrediction() const { return last_prediction_; }
 
  private:
   models::StereoCamera& camera_;
@@ -178,6 +203,8 @@ class StereoBoltFeatures final : public ServoFeatureSource {
   Eigen::Isometry3d correction_ = Eigen::Isometry3d::Identity();
   bool acquired_ = false;
   BoltMeasurement last_;
+  models::StereoFrame last_frame_;
+  Eigen::Isometry3d last_prediction_ = Eigen::Isometry3d::Identity();
   std::string last_error_;
   void setRegions(const Eigen::Isometry3d& T_left_tip);
 };
