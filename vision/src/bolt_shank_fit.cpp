@@ -142,16 +142,20 @@ std::vector<double> sectionRms(const std::vector<Sample>& samples, int sections,
 }
 
 /// The sections to use, grown from the tip: a section joins while its residual at p is
-/// within 3x the worst of those before it (and 3 grey levels); the first that is not (the
-/// gripper's fingers, seen behind the shank) ends the shank. At least kMinSections.
+/// within max(3, 2 fit_rms) grey levels, fit_rms the solved fit's; the first that is not
+/// (the gripper's fingers, seen behind the shank; they come in gradually, so the bound is
+/// the fit's, not the previous section's) ends the shank. At least kMinSections. The linear
+/// part is solved again with each candidate section, so that one that does not fit cannot
+/// hide by moving the shared shading.
 constexpr int kMinSections = 3;
-int grownSections(const ShankSamples& in, int sections, double R, const Eigen::Vector2d& p) {
+int grownSections(const ShankSamples& in, int sections, double R, const Eigen::Vector2d& p,
+                  double fit_rms) {
+  const double limit = std::max(3.0, 2.0 * fit_rms);
   int kept = std::min(kMinSections, sections);
   while (kept < sections) {
     const std::vector<Sample> samples = collect(in, kept + 1, p(0), p(1));
     const std::vector<double> rms = sectionRms(samples, kept + 1, R, in.blur_px, p);
-    const double worst = *std::max_element(rms.begin(), rms.end() - 1);
-    if (rms.back() > std::max(3.0 * worst, 3.0)) break;
+    if (rms.back() > limit) break;
     ++kept;
   }
   return kept;
@@ -165,18 +169,18 @@ std::string fitShank(const ShankSamples& in, ShankFit& fit) {
   if (!(R > 1) || available < kMinSections) return "shank model: too short or too thin to fit";
   if (!(in.blur_px > 0)) return "shank model: the blur must be > 0";
   Eigen::Vector2d p(fit.a, fit.b);
-  // Grow at the start (the edges' axis), solve, grow again at the solved axis, solve once
-  // more if that changed the sections.
-  int sections = grownSections(in, available, R, p);
-  for (int round = 0; round < 2; ++round) {
+  // Solve on the first kMinSections from the tip, grow at the solved axis (a section that
+  // does not fit that axis ends the shank), solve again while the sections change.
+  int sections = kMinSections;
+  for (int round = 0; round < 4; ++round) {
     const std::vector<Sample> samples = collect(in, sections, p(0), p(1));
     if (int(samples.size()) < 12 * sections) return "shank model: the read-out misses the shank";
     double rms = 0;
     fit.iterations += solve(samples, sections, R, in.blur_px, p, rms);
     fit.rms = rms;
-    const int again = grownSections(in, available, R, p);
-    if (again == sections) break;
-    sections = again;
+    const int grown = grownSections(in, available, R, p, rms);
+    if (grown == sections) break;
+    sections = grown;
   }
   fit.a = p(0), fit.b = p(1);
   fit.sections = sections;
