@@ -305,3 +305,90 @@ TEST(BoltFeatures, ShankModelPutsTheAxisOnTheSyntheticBolt) {
   o.shank_blur_px = 0;
   EXPECT_EQ(o.validate(), "BoltMeasureOptions: shank_blur_px must be > 0");
 }
+
+// A tip in front of a surface of its own grey: the synthetic pair with every pixel from
+// 0.5 px behind the tip centre forward (along the image axis) painted the bolt's grey, so
+// that the shank's end has no contrast in either image. Refused by default with the reason; with
+// end_from_prediction the tip's place along the axis is the prediction's (here 2 mm
+// ahead of the truth along the axis, 1 mm across it): the across error is the images'
+// (the synthetic budget, 0.15 px), the along error the prediction's 2 mm (0.74 px at
+// 1.5 m times the axis' projection, under 0.74 px + the across budget).
+TEST(BoltFeatures, EndWithoutContrastTakesThePredictionsPlaceAlongTheAxis) {
+  const lw::models::StereoRig rig = testRig();
+  const Eigen::Isometry3d T_true = boltPose();
+  lw::models::StereoFrame frame = renderPair(T_true, 0.0);
+  const Eigen::Isometry3d T_cam[2] = {T_true, rig.T_right_left() * T_true};
+  const lw::models::PinholeCamera* cams[2] = {&rig.left, &rig.right};
+  lw::models::Image* images[2] = {&frame.left, &frame.right};
+  Eigen::Vector2d true_tip[2], d[2];
+  for (int c = 0; c < 2; ++c) {
+    true_tip[c] = *cams[c]->project(T_cam[c].translation());
+    d[c] = (true_tip[c] - *cams[c]->project(T_cam[c] * Eigen::Vector3d(0, 0, -0.02))).normalized();
+    lw::models::Image& im = *images[c];
+    for (int v = 0; v < im.height; ++v)
+      for (int u = 0; u < im.width; ++u)
+        if ((Eigen::Vector2d(u, v) - true_tip[c]).dot(d[c]) > -0.5 &&
+            (Eigen::Vector2d(u, v) - true_tip[c]).norm() < 30)
+          im.data[size_t(v) * im.width + u] = 170;
+  }
+  Eigen::Isometry3d T_pred = T_true;
+  const Eigen::Vector3d axis = T_true.linear().col(2);
+  const Eigen::Vector3d across = axis.cross(T_true.translation()).normalized();
+  T_pred.translation() += 0.002 * axis + 0.001 * across;
+  lw::vision::BoltMeasurement m = lw::vision::measureBolt(frame, rig, T_pred, kShape, 0.05);
+  EXPECT_EQ(m.status, BoltMeasureStatus::kImplausible);
+  EXPECT_EQ(m.message, "bolt: the end of the shank has no contrast in either image");
+  lw::vision::BoltMeasureOptions o;
+  o.end_from_prediction = true;
+  m = lw::vision::measureBolt(frame, rig, T_pred, kShape, 0.05, o);
+  ASSERT_TRUE(m.ok()) << m.message;
+  EXPECT_TRUE(m.end_predicted);
+  for (int c = 0; c < 2; ++c) {
+    const Eigen::Vector2d e = m.points.tip_px[c] - true_tip[c];
+    const Eigen::Vector2d n(-d[c].y(), d[c].x());
+    EXPECT_LT(std::abs(e.dot(n)), 0.15) << "camera " << c;
+    EXPECT_GT(e.dot(d[c]), 0.0) << "camera " << c;  // ahead, as the prediction
+    EXPECT_LT(e.dot(d[c]), 0.002 * 554.0 / 1.5 + 0.15) << "camera " << c;
+  }
+  lw::vision::StereoBoltFeaturesOptions so;
+  so.max_predicted_end_frames = -1;
+  EXPECT_EQ(so.validate(), "StereoBoltFeaturesOptions: max_predicted_end_frames must be >= 0");
+}
+
+// One image takes another edge for the shank's end: the left image's background painted
+// the bolt's grey for 4.2 px ahead of the tip centre and then dark, so its end is found
+// ~1.8 px beyond the silhouette's (the search reaches 2 px beyond). The two ends disagree:
+// refused with the reason; with end_from_prediction and the prediction 1 mm off, the right
+// image's end (the one near the prediction) is taken. Budget: the synthetic one (0.15 px)
+// is for two ends averaged; one end alone carries its whole along-axis error (the peak's
+// <= 0.06 px and the end offset's ~0.02 px), and into the other image it is scaled by the
+// ratio of the axis' projected lengths (~1.3 here): 0.2 px.
+TEST(BoltFeatures, DisagreeingEndsKeepTheOneNearThePrediction) {
+  const lw::models::StereoRig rig = testRig();
+  const Eigen::Isometry3d T_true = boltPose();
+  lw::models::StereoFrame frame = renderPair(T_true, 0.0);
+  const Eigen::Vector2d tip = *rig.left.project(T_true.translation());
+  const Eigen::Vector2d d =
+      (tip - *rig.left.project(T_true * Eigen::Vector3d(0, 0, -0.02))).normalized();
+  const Eigen::Vector2d n(-d.y(), d.x());
+  for (int v = 0; v < frame.left.height; ++v)
+    for (int u = 0; u < frame.left.width; ++u) {
+      const Eigen::Vector2d q = Eigen::Vector2d(u, v) - tip;
+      if (std::abs(q.dot(n)) > 8 || q.dot(d) < -0.5 || q.dot(d) > 12) continue;
+      frame.left.data[size_t(v) * frame.left.width + u] = q.dot(d) < 4.2 ? 170 : 20;
+    }
+  Eigen::Isometry3d T_pred = T_true;
+  T_pred.translation() += 0.001 * T_true.linear().col(2);
+  lw::vision::BoltMeasurement m = lw::vision::measureBolt(frame, rig, T_pred, kShape, 0.05);
+  EXPECT_EQ(m.status, BoltMeasureStatus::kImplausible);
+  EXPECT_EQ(m.message.rfind("bolt: the two images put the tip ", 0), 0u) << m.message;
+  lw::vision::BoltMeasureOptions o;
+  o.end_from_prediction = true;
+  m = lw::vision::measureBolt(frame, rig, T_pred, kShape, 0.05, o);
+  ASSERT_TRUE(m.ok()) << m.message;
+  EXPECT_FALSE(m.end_predicted);
+  const Eigen::Vector2d true_tip[2] = {
+      tip, *rig.right.project(rig.T_right_left() * T_true.translation())};
+  for (int c = 0; c < 2; ++c)
+    EXPECT_LT((m.points.tip_px[c] - true_tip[c]).norm(), 0.2) << "camera " << c;
+}

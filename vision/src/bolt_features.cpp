@@ -357,6 +357,8 @@ std::string StereoBoltFeaturesOptions::validate() const {
   if (!(acquire_search_px >= measure.search_px))
     return "StereoBoltFeaturesOptions: acquire_search_px must be >= measure.search_px";
   if (!(region_margin_px >= 0)) return "StereoBoltFeaturesOptions: region_margin_px must be >= 0";
+  if (max_predicted_end_frames < 0)
+    return "StereoBoltFeaturesOptions: max_predicted_end_frames must be >= 0";
   return {};
 }
 
@@ -377,6 +379,35 @@ std::string_view toString(BoltMeasureStatus status) {
 }
 
 namespace {
+
+/// Step 4's place of the tip along the measured axis (t, m, from x0): the images' ends
+/// (t_c of those that saw one), or, with end_from_prediction, the prediction's (t_pred)
+/// when neither saw it, and of two that disagree the one within max_tip_disagreement_m of
+/// the prediction. "" on success, else why.
+std::string tipAlongAxis(const bool seen[2], const double t_c[2], double t_pred,
+                         const BoltMeasureOptions& o, double& t_tip, bool& predicted) {
+  predicted = false;
+  if (!seen[0] && !seen[1]) {
+    if (!o.end_from_prediction) return "bolt: the end of the shank has no contrast in either image";
+    t_tip = t_pred;
+    predicted = true;
+    return "";
+  }
+  if (seen[0] && seen[1] && std::abs(t_c[0] - t_c[1]) > o.max_tip_disagreement_m) {
+    const std::string why = "bolt: the two images put the tip " +
+                            num(1e3 * std::abs(t_c[0] - t_c[1])) +
+                            " mm apart along the axis (max_tip_disagreement_m " +
+                            num(1e3 * o.max_tip_disagreement_m) + " mm)";
+    if (!o.end_from_prediction) return why;
+    // One image took another edge for the end: the one that agrees with the prediction.
+    const int near = std::abs(t_c[0] - t_pred) <= std::abs(t_c[1] - t_pred) ? 0 : 1;
+    if (std::abs(t_c[near] - t_pred) > o.max_tip_disagreement_m) return why;
+    t_tip = t_c[near];
+    return "";
+  }
+  t_tip = seen[0] && seen[1] ? 0.5 * (t_c[0] + t_c[1]) : seen[0] ? t_c[0] : t_c[1];
+  return "";
+}
 
 BoltMeasurement failed(BoltMeasureStatus status, std::string message) {
   BoltMeasurement m;
@@ -472,15 +503,11 @@ BoltMeasurement measureBolt(const models::StereoFrame& frame, const models::Ster
     t_c[c] = (b * e - d) / den;
   }
   const bool seen[2] = {m.fit[0].end_seen, m.fit[1].end_seen};
-  if (!seen[0] && !seen[1])
-    return failed(BoltMeasureStatus::kImplausible,
-                  "bolt: the end of the shank has no contrast in either image");
-  if (seen[0] && seen[1] && std::abs(t_c[0] - t_c[1]) > o.max_tip_disagreement_m)
-    return failed(BoltMeasureStatus::kImplausible,
-                  "bolt: the two images put the tip " + num(1e3 * std::abs(t_c[0] - t_c[1])) +
-                      " mm apart along the axis (max_tip_disagreement_m " +
-                      num(1e3 * o.max_tip_disagreement_m) + " mm)");
-  const double t_tip = seen[0] && seen[1] ? 0.5 * (t_c[0] + t_c[1]) : seen[0] ? t_c[0] : t_c[1];
+  double t_tip = 0;
+  if (const std::string why =
+          tipAlongAxis(seen, t_c, u.dot(T_left_tip.translation() - x0), o, t_tip, m.end_predicted);
+      !why.empty())
+    return failed(BoltMeasureStatus::kImplausible, why);
   const Eigen::Vector3d tip = x0 + t_tip * u;
   if ((tip - T_left_tip.translation()).norm() > o.max_prediction_error_m)
     return failed(BoltMeasureStatus::kImplausible,
@@ -581,6 +608,7 @@ models::DeviceStatus StereoBoltFeatures::measure(BoltImagePoints& points) {
   last_prediction_ = T_pred;
   BoltMeasureOptions o = options_.measure;
   if (!acquired_) o.search_px = options_.acquire_search_px;
+  o.end_from_prediction = acquired_ && frames_since_end_ < options_.max_predicted_end_frames;
   last_ = measureBolt(frame, rig_, T_pred, shape_, options_.tail_offset_m, o);
   if (!last_.ok()) {
     last_error_ = last_.message;
@@ -597,6 +625,7 @@ models::DeviceStatus StereoBoltFeatures::measure(BoltImagePoints& points) {
   T_meas.translation() = last_.tip_left_m;
   correction_ = T_meas * T_kin.inverse();
   acquired_ = true;
+  frames_since_end_ = last_.end_predicted ? frames_since_end_ + 1 : 0;
   setRegions(T_meas);
   points = last_.points;
   last_error_.clear();

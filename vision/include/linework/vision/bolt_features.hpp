@@ -56,9 +56,10 @@
 //     (the axis along the epipolar lines) do not fix it: kDegenerate. Each image's tip
 //     ray meets the axis at its closest point; the two are averaged (they must agree within
 //     max_tip_disagreement_m), or the one image's that saw its end is taken; neither: the
-//     frame is kImplausible. Tip T and tail B = T - b a (b the source's tail offset) are
-//     projected back into both believed cameras, distortion included: raw pixels that are
-//     consistent with the believed rig by construction.
+//     frame is kImplausible, unless end_from_prediction (then the prediction's place on the
+//     measured axis, end_predicted; and of two disagreeing ends the one near it). Tip T and tail B
+//     = T - b a (b the source's tail offset) are projected back into both believed cameras,
+//     distortion included: raw pixels that are consistent with the believed rig by construction.
 //
 // Failures are statuses with a message naming the camera and the check, never a point:
 // kNotFound (no bar near the prediction), kImplausible (too few edge points, residuals,
@@ -107,6 +108,13 @@ struct BoltMeasureOptions {
   /// of the across-axis bias but loses more frames (bench/vision_bolt_features_bench.cpp
   /// prints both on the same frames; README "Benchmarks").
   bool shank_model = false;
+  /// Where neither image sees the shank's end, take the tip's place along the measured
+  /// axis from the prediction (its closest point on the axis) instead of failing; where
+  /// the two images' ends disagree, the one within max_tip_disagreement_m of it.
+  /// For a prediction that a recent measurement of the end corrected (StereoBoltFeatures
+  /// sets it): the along-axis error is then the arm's motion since, not the kinematic
+  /// error; the across-axis measurement is the images' in any case.
+  bool end_from_prediction = false;
   double max_model_shift_px = 1.0;  ///< Largest model axis shift from the edges', > 0.
   double max_model_rms = 6.0;       ///< Grey levels, > 0.
   /// The camera's blur (Gaussian sigma, px), > 0: the simulated camera's supersampling,
@@ -141,6 +149,7 @@ struct BoltMeasurement {
   Eigen::Vector3d tip_left_m = Eigen::Vector3d::Zero();  ///< Believed left camera frame.
   Eigen::Vector3d axis_left = Eigen::Vector3d::UnitZ();  ///< Unit, out of the tip.
   BoltImageFit fit[2];
+  bool end_predicted = false;  ///< The tip's place along the axis is the prediction's.
   bool ok() const { return status == BoltMeasureStatus::kOk; }
 };
 
@@ -161,6 +170,9 @@ struct StereoBoltFeaturesOptions {
   double tail_offset_m = 0.05;    ///< > 0.
   double acquire_search_px = 14;  ///< The search of the first frame and after a loss.
   double region_margin_px = 10;   ///< Regions of interest around the predicted bolt.
+  /// Good frames in a row that may take the tip's place along the axis from the
+  /// prediction (BoltMeasureOptions::end_from_prediction) after one that measured it, >= 0.
+  int max_predicted_end_frames = 25;
   std::string validate() const;
 };
 
@@ -202,6 +214,7 @@ class StereoBoltFeatures final : public ServoFeatureSource {
   StereoBoltFeaturesOptions options_;
   Eigen::Isometry3d correction_ = Eigen::Isometry3d::Identity();
   bool acquired_ = false;
+  int frames_since_end_ = 0;  ///< Good frames since one that measured the shank's end.
   BoltMeasurement last_;
   models::StereoFrame last_frame_;
   Eigen::Isometry3d last_prediction_ = Eigen::Isometry3d::Identity();
