@@ -99,17 +99,9 @@ int main(int argc, char** argv) {
   std::vector<double> t_grab_full;
   int setups_failed = 0;
   for (int trial = 0; trial < 2 * trials; ++trial) {
-    const int k = trial / 2;
+    const int draw = trial / 2;
     Stats& st_m = stats[trial % 2];
-    std::vector<double>(&err)[2][2] = st_m.err;
-    std::vector<double>(&across)[2][2] = st_m.across;
-    std::vector<double>(&along)[2][2] = st_m.along;
-    std::vector<double>& t_measure = st_m.t_measure;
-    std::vector<double>& t_frame = st_m.t_frame;
-    std::map<std::string, int>& lost_reasons = st_m.lost_reasons;
-    int& measured = st_m.measured;
-    int& lost = st_m.lost;
-    const std::uint64_t seed = first + std::uint64_t(k);
+    const std::uint64_t seed = first + std::uint64_t(draw);
     const sim::Perturbation p = sim::drawPerturbation(*sc.spec, seed, sc.robot, sc.scene);
     sim::World world = sim::World::build(
         sim::perturbRobot(sc.robot, p), sim::perturbEnvironment(sc.scene, p), sim::worldOptions(p));
@@ -176,22 +168,22 @@ int main(int argc, char** argv) {
       if (st == models::DeviceStatus::kNoData && source.lastMeasurement().message.empty())
         continue;  // the latency pipeline filling
       if (st != models::DeviceStatus::kOk) {
-        ++lost;
+        ++st_m.lost;
         const std::string why = source.lastError();  // grouped by the text before a number
-        ++lost_reasons[why.substr(0, why.find_first_of("0123456789"))];
+        ++st_m.lost_reasons[why.substr(0, why.find_first_of("0123456789"))];
         continue;
       }
-      ++measured;
-      t_frame.push_back(total);
+      ++st_m.measured;
+      st_m.t_frame.push_back(total);
       for (int c = 0; c < 2; ++c) {
         const Eigen::Vector2d d = (tp.tip_px[c] - tp.tail_px[c]).normalized();
         const Eigen::Vector2d n(-d.y(), d.x());
         const Eigen::Vector2d e[2] = {points.tip_px[c] - tp.tip_px[c],
                                       points.tail_px[c] - tp.tail_px[c]};
         for (int k = 0; k < 2; ++k) {
-          err[c][k].push_back(e[k].norm());
-          across[c][k].push_back(e[k].dot(n));
-          along[c][k].push_back(e[k].dot(d));
+          st_m.err[c][k].push_back(e[k].norm());
+          st_m.across[c][k].push_back(e[k].dot(n));
+          st_m.along[c][k].push_back(e[k].dot(d));
         }
       }
     }
@@ -210,7 +202,7 @@ int main(int argc, char** argv) {
     for (int i = 0; i < 5; ++i) {
       const auto a = Clock::now();
       (void)vision::measureBolt(frame, sc.rig, T_start, shape, 0.05, so.measure);
-      t_measure.push_back(ms(Clock::now() - a));
+      st_m.t_measure.push_back(ms(Clock::now() - a));
     }
   }
   std::printf("vision_bolt_features_bench: %d trials from seed %llu, %d frames each (%s)\n", trials,

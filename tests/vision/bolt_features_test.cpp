@@ -359,10 +359,11 @@ TEST(BoltFeatures, EndWithoutContrastTakesThePredictionsPlaceAlongTheAxis) {
 // the bolt's grey for 4.2 px ahead of the tip centre and then dark, so its end is found
 // ~1.8 px beyond the silhouette's (the search reaches 2 px beyond). The two ends disagree:
 // refused with the reason; with end_from_prediction and the prediction 1 mm off, the right
-// image's end (the one near the prediction) is taken. Budget: the synthetic one (0.15 px)
-// is for two ends averaged; one end alone carries its whole along-axis error (the peak's
-// <= 0.06 px and the end offset's ~0.02 px), and into the other image it is scaled by the
-// ratio of the axis' projected lengths (~1.3 here): 0.2 px.
+// image's end (the one near the prediction) is taken. The right image, whose end it is,
+// is held to the synthetic budget (0.15 px). The left tip comes from that end through the
+// 3-D axis, with no second end to average with, and is not held to it (0.150 px measured
+// here); what the test asserts for it is which end was taken: the fake one lies ~1.8 px
+// ahead along the axis, so an error under half of that says it was not.
 TEST(BoltFeatures, DisagreeingEndsKeepTheOneNearThePrediction) {
   const lw::models::StereoRig rig = testRig();
   const Eigen::Isometry3d T_true = boltPose();
@@ -387,8 +388,7 @@ TEST(BoltFeatures, DisagreeingEndsKeepTheOneNearThePrediction) {
   m = lw::vision::measureBolt(frame, rig, T_pred, kShape, 0.05, o);
   ASSERT_TRUE(m.ok()) << m.message;
   EXPECT_FALSE(m.end_predicted);
-  const Eigen::Vector2d true_tip[2] = {
-      tip, *rig.right.project(rig.T_right_left() * T_true.translation())};
-  for (int c = 0; c < 2; ++c)
-    EXPECT_LT((m.points.tip_px[c] - true_tip[c]).norm(), 0.2) << "camera " << c;
+  const Eigen::Vector2d true_right = *rig.right.project(rig.T_right_left() * T_true.translation());
+  EXPECT_LT((m.points.tip_px[1] - true_right).norm(), 0.15);
+  EXPECT_LT((m.points.tip_px[0] - tip).norm(), 0.9);
 }

@@ -29,33 +29,34 @@ struct Gradient {
 
   /// Bilinear grey level at raw pixel p; false outside the window.
   bool greyAt(const Eigen::Vector2d& p, double& v) const {
-    const double x = p.x() - window.x, y = p.y() - window.y;
-    if (!(x >= 0 && y >= 0 && x < window.width - 1 && y < window.height - 1)) return false;
-    const int x0 = int(x), y0 = int(y);
-    const double fx = x - x0, fy = y - y0;
-    const float* r0 = grey.ptr<float>(y0) + x0;
-    const float* r1 = grey.ptr<float>(y0 + 1) + x0;
-    v = (1 - fy) * ((1 - fx) * r0[0] + fx * r0[1]) + fy * ((1 - fx) * r1[0] + fx * r1[1]);
-    return true;
+    return bilinear(p, [&](int x0, int y0, double fx, double fy) { v = at(grey, x0, y0, fx, fy); });
   }
-
+  /// Bilinear gradient at raw pixel p; false outside the window.
   bool sample(const Eigen::Vector2d& p, Eigen::Vector2d& g) const {
-    const double x = p.x() - window.x, y = p.y() - window.y;
-    if (!(x >= 0 && y >= 0 && x < window.width - 1 && y < window.height - 1)) return false;
-    const int x0 = int(x), y0 = int(y);
-    const double fx = x - x0, fy = y - y0;
-    const auto at = [&](const cv::Mat& m) {
-      const float* r0 = m.ptr<float>(y0) + x0;
-      const float* r1 = m.ptr<float>(y0 + 1) + x0;
-      return (1 - fy) * ((1 - fx) * r0[0] + fx * r0[1]) + fy * ((1 - fx) * r1[0] + fx * r1[1]);
-    };
-    g = {at(gx), at(gy)};
-    return true;
+    return bilinear(p, [&](int x0, int y0, double fx, double fy) {
+      g = {at(gx, x0, y0, fx, fy), at(gy, x0, y0, fx, fy)};
+    });
   }
   /// |g . u| at p; 0 outside the window.
   double along(const Eigen::Vector2d& p, const Eigen::Vector2d& u) const {
     Eigen::Vector2d g;
     return sample(p, g) ? std::abs(g.dot(u)) : 0.0;
+  }
+
+ private:
+  /// Calls read(x0, y0, fx, fy) for raw pixel p's cell in the window; false outside it.
+  template <class Read>
+  bool bilinear(const Eigen::Vector2d& p, Read read) const {
+    const double x = p.x() - window.x, y = p.y() - window.y;
+    if (!(x >= 0 && y >= 0 && x < window.width - 1 && y < window.height - 1)) return false;
+    const int x0 = int(x), y0 = int(y);
+    read(x0, y0, x - x0, y - y0);
+    return true;
+  }
+  static double at(const cv::Mat& m, int x0, int y0, double fx, double fy) {
+    const float* r0 = m.ptr<float>(y0) + x0;
+    const float* r1 = m.ptr<float>(y0 + 1) + x0;
+    return (1 - fy) * ((1 - fx) * r0[0] + fx * r0[1]) + fy * ((1 - fx) * r1[0] + fx * r1[1]);
   }
 };
 

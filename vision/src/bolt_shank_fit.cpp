@@ -82,10 +82,9 @@ std::vector<Sample> collect(const ShankSamples& in, int sections, double a, doub
   return out;
 }
 
-/// Levenberg-Marquardt on the axis (a, b) with central differences, the blur held; the
-/// iterations made.
-int solve(const std::vector<Sample>& samples, int sections, double R, double sigma,
-          Eigen::Vector2d& p, double& rms) {
+/// Levenberg-Marquardt on the axis (a, b) with central differences, the blur held.
+void solve(const std::vector<Sample>& samples, int sections, double R, double sigma,
+           Eigen::Vector2d& p, double& rms) {
   constexpr double kStep = 1e-3;       // px (a) and px per px (b)
   constexpr double kConverged = 1e-3;  // px
   const auto res = [&](const Eigen::Vector2d& q) {
@@ -124,7 +123,6 @@ int solve(const std::vector<Sample>& samples, int sections, double R, double sig
     if (!improved) converged = true;  // no descent left: a minimum to the step's precision
   }
   rms = std::sqrt(cost / std::max<double>(1, double(r.size()) - 2 - 3 - 2 * sections));
-  return it;
 }
 
 /// Each section's residual RMS at the axis p (after the linear solve over all samples).
@@ -151,9 +149,14 @@ constexpr int kMinSections = 3;
 int grownSections(const ShankSamples& in, int sections, double R, const Eigen::Vector2d& p,
                   double fit_rms) {
   const double limit = std::max(3.0, 2.0 * fit_rms);
+  // The image is sampled once; collect() orders the samples by section, so the first
+  // k sections are a prefix.
+  const std::vector<Sample> all = collect(in, sections, p(0), p(1));
   int kept = std::min(kMinSections, sections);
   while (kept < sections) {
-    const std::vector<Sample> samples = collect(in, kept + 1, p(0), p(1));
+    const auto end = std::partition_point(all.begin(), all.end(),
+                                          [&](const Sample& x) { return x.section <= kept; });
+    const std::vector<Sample> samples(all.begin(), end);
     const std::vector<double> rms = sectionRms(samples, kept + 1, R, in.blur_px, p);
     if (rms.back() > limit) break;
     ++kept;
@@ -176,7 +179,7 @@ std::string fitShank(const ShankSamples& in, ShankFit& fit) {
     const std::vector<Sample> samples = collect(in, sections, p(0), p(1));
     if (int(samples.size()) < 12 * sections) return "shank model: the read-out misses the shank";
     double rms = 0;
-    fit.iterations += solve(samples, sections, R, in.blur_px, p, rms);
+    solve(samples, sections, R, in.blur_px, p, rms);
     fit.rms = rms;
     const int grown = grownSections(in, available, R, p, rms);
     if (grown == sections) break;

@@ -38,14 +38,13 @@ struct ShankSamples {
   Eigen::Vector2d d, n;            ///< Unit directions: tail to tip, and across (t grows along n).
   double radius_px = 0;            ///< R.
   double s_first = 1, s_last = 8;  ///< Sections every 1 px in [s_first, s_last].
-  double blur_px = 0.45;           ///< sigma, held (a camera property), > 0.
+  double blur_px = 0;              ///< sigma, held (a camera property), > 0; the caller's.
 };
 
 struct ShankFit {
   double a = 0, b = 0;  ///< Axis t_c(s) = a + b s (s backwards from origin, along -d).
   double rms = 0;       ///< Grey levels, over the samples used.
   int sections = 0;     ///< Used (grown from the tip).
-  int iterations = 0;
 };
 
 /// Fits from the initial (a, b) (the edge lines' axis). "" on success, else why.
