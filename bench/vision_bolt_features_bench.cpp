@@ -4,9 +4,11 @@
 //   takes the bolt to 4 cm before the hole as the believed models place it, then F frames
 //   are grabbed (regions of interest, the default noise and latency) while the arm holds;
 //   vision::StereoBoltFeatures measures them from the believed kinematics' prediction.
-// Both axis methods of measureBolt run on the same frames (each trial is set up twice, the
-// same seeded draw, noise and motion): the edges' mid-line (the default) and the shaded
-// shank model (BoltMeasureOptions::shank_model).
+// Three configurations run on the same frames (each trial is set up once per configuration:
+// the same seeded draw, noise and motion): the default (the edges' axis with the kinematic
+// axis prior, step 4b), the same without the prior (the anchor: step 4's plane
+// intersection alone, as before the prior), and the shaded shank model
+// (BoltMeasureOptions::shank_model) with the prior.
 // Printed per method: the tip's and the tail point's pixel error against the TRUE pixels
 // (sim::SimBoltFeatures::truePixels, the true points through the true cameras) per image,
 // p50 / p95 / max, whole and split into the part across the true image axis (what moves
@@ -54,7 +56,10 @@ void printSigned(const char* what, const std::vector<double>& v) {
 }
 
 struct Stats {
+  const char* name = "";
   bool shank_model = false;
+  bool prior = true;
+  int single_edge = 0, end_predicted = 0;         // images with one edge; frames with no end seen
   std::vector<double> err[2][2];                  // [camera][tip, tail]
   std::vector<double> across[2][2], along[2][2];  // signed, px
   std::vector<double> t_measure, t_frame;
@@ -63,10 +68,10 @@ struct Stats {
 };
 
 void printStats(const Stats& m) {
-  std::printf(" axis from %s:\n",
-              m.shank_model ? "the shank model (shank_model)" : "the edges' mid-line (default)");
-  std::printf("  frames measured %d, lost %d (%.2f %%)\n", m.measured, m.lost,
-              100.0 * m.lost / std::max(1, m.measured + m.lost));
+  std::printf(" %s:\n", m.name);
+  std::printf("  frames measured %d, lost %d (%.2f %%); single-edge images %d, ends predicted %d\n",
+              m.measured, m.lost, 100.0 * m.lost / std::max(1, m.measured + m.lost), m.single_edge,
+              m.end_predicted);
   for (const auto& [why, n] : m.lost_reasons) std::printf("    lost %4d: %s\n", n, why.c_str());
   const char* camera_name[2] = {"left", "right"};
   const char* point_name[2] = {"tip", "tail"};
@@ -94,13 +99,18 @@ int main(int argc, char** argv) {
   const auto sc = apps::vf::loadScenario("models/robots/lw6_boom/robot.yaml",
                                          "models/scenes/pole_crossarm/environment.yaml", spec);
   const vision::BoltShape shape = vision::BoltShape::fromRobot(sc.robot);
-  Stats stats[2];
-  stats[1].shank_model = true;
+  constexpr int kConfigs = 3;
+  Stats stats[kConfigs];
+  stats[0].name = "edges, kinematic axis prior (default)";
+  stats[1].name = "edges, no prior (step 4 alone: the anchor)";
+  stats[1].prior = false;
+  stats[2].name = "shank model, kinematic axis prior (shank_model)";
+  stats[2].shank_model = true;
   std::vector<double> t_grab_full;
   int setups_failed = 0;
-  for (int trial = 0; trial < 2 * trials; ++trial) {
-    const int draw = trial / 2;
-    Stats& st_m = stats[trial % 2];
+  for (int trial = 0; trial < kConfigs * trials; ++trial) {
+    const int draw = trial / kConfigs;
+    Stats& st_m = stats[trial % kConfigs];
     const std::uint64_t seed = first + std::uint64_t(draw);
     const sim::Perturbation p = sim::drawPerturbation(*sc.spec, seed, sc.robot, sc.scene);
     sim::World world = sim::World::build(
@@ -125,7 +135,7 @@ int main(int argc, char** argv) {
                                           world.step(10);
                                           return true;
                                         }).status != servo::MovePStatus::kDone) {
-      if (trial % 2 == 0) ++setups_failed;
+      if (trial % kConfigs == 0) ++setups_failed;
       continue;
     }
     sim::RendererOptions ro;
@@ -147,6 +157,7 @@ int main(int argc, char** argv) {
     };
     vision::StereoBoltFeaturesOptions so;
     so.measure.shank_model = st_m.shank_model;
+    if (!st_m.prior) so.axis_prior_sigma_rad = 0.0;
     vision::StereoBoltFeatures source(camera, sc.rig, shape, predict, so);
     if (trial == 0) {  // the anchor: a whole rendered pair
       models::StereoFrame whole;
@@ -174,6 +185,9 @@ int main(int argc, char** argv) {
         continue;
       }
       ++st_m.measured;
+      const vision::BoltMeasurement& last = source.lastMeasurement();
+      st_m.single_edge += (last.fit[0].single_edge != 0) + (last.fit[1].single_edge != 0);
+      st_m.end_predicted += last.end_predicted;
       st_m.t_frame.push_back(total);
       for (int c = 0; c < 2; ++c) {
         const Eigen::Vector2d d = (tp.tip_px[c] - tp.tail_px[c]).normalized();
@@ -195,13 +209,16 @@ int main(int argc, char** argv) {
     Eigen::Isometry3d T;
     std::string why;
     predict(T, why);
+    vision::BoltAxisPrior prior;
+    prior.axis_left = T.linear().col(2);
+    prior.sigma_rad = so.axis_prior_sigma_rad;
     const vision::BoltMeasurement m0 =
-        vision::measureBolt(frame, sc.rig, T, shape, 0.05, so.measure);
+        vision::measureBolt(frame, sc.rig, T, shape, 0.05, so.measure, prior);
     Eigen::Isometry3d T_start = T;
     if (m0.ok()) T_start.translation() = m0.tip_left_m;
     for (int i = 0; i < 5; ++i) {
       const auto a = Clock::now();
-      (void)vision::measureBolt(frame, sc.rig, T_start, shape, 0.05, so.measure);
+      (void)vision::measureBolt(frame, sc.rig, T_start, shape, 0.05, so.measure, prior);
       st_m.t_measure.push_back(ms(Clock::now() - a));
     }
   }

@@ -7,6 +7,7 @@ linework_add_module(vision
     # Find: hole detection, triangulated hole centre and axis
     src/hole_detection.cpp
     src/find.cpp
+    src/bolt_axis_fit.cpp
     src/bolt_features.cpp
     src/bolt_shank_fit.cpp
     # model-based tracking, AprilTag poses, overlays

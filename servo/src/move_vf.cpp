@@ -124,6 +124,8 @@ void pointRows(vpFeaturePoint& f, const Eigen::Vector3d& O_cam, Eigen::Matrix<do
 /// Settle phase: a correction is commanded when the averaged controllable error exceeds
 /// this many standard errors.
 constexpr double kSignificance = 2.0;
+/// The settle phase's standard error goal against the feature source's bias (file comment).
+constexpr double kSettleBiasFraction = 0.1;
 /// Settle phase: relative error of the predicted feature change of a commanded
 /// displacement (mount rotation ~1 deg: 1.7 %, calibration ~1.4 %, joint zeros ~1 %; 10 %
 /// leaves margin).
@@ -311,6 +313,13 @@ MoveVFSummary MoveVF::run(const MoveVFRequest& request, PoseStreamer& streamer,
                            ? 1.0 - std::exp(-period_s / request.filter_time_constant_s)
                            : 1.0;
   const bool settle_enabled = request.settle_error_px > 0.0;
+  // The settle phase's goals against the source's bias (file comment, "Settle"): averaging
+  // below a tenth of it changes the end error's RMS by under 0.5 %, and a tolerance under
+  // the standard error cannot be decided.
+  const double bias_px = std::max(0.0, features.systematicError_px());
+  const double settle_se_px = std::max(request.settle_error_px, kSettleBiasFraction * bias_px);
+  const double settle_tolerance_px = std::max(request.tolerance_px, settle_se_px);
+  const Vec8 bias_norm = (bias_px / px_scale.array()).square().matrix();  // normalised^2
 
   Vec8 s_f = Vec8::Zero();
   Eigen::Vector3d tip_f = Eigen::Vector3d::Zero(), tail_f = Eigen::Vector3d::Zero();
@@ -496,11 +505,12 @@ MoveVFSummary MoveVF::run(const MoveVFRequest& request, PoseStreamer& streamer,
           s.final_controllable_error_px = rmsPx(P * e, px_scale);
           s.final_standard_error_px = se_px;
           s.final_tip_covariance_left_m2 =
-              (Jp * (C / mean.n) * Jp.transpose()).topLeftCorner<3, 3>();
+              (Jp * (C / mean.n + Mat8(bias_norm.asDiagonal())) * Jp.transpose())
+                  .topLeftCorner<3, 3>();
           s.history.push_back(
               {s.duration_s, s.final_error_px, s.final_controllable_error_px, 0.0, se_px, true});
-          const bool precise = se_px <= request.settle_error_px;
-          final_move = precise && s.final_controllable_error_px < request.tolerance_px;
+          const bool precise = se_px <= settle_se_px;
+          final_move = precise && s.final_controllable_error_px < settle_tolerance_px;
           // Correct when done (the last, small step onto the estimate), when the error is
           // significant against its standard error, or when precise but out of tolerance.
           if (final_move || precise || s.final_controllable_error_px > kSignificance * se_px) {

@@ -189,6 +189,38 @@ TEST(MoveVFSim, TheSettlePhaseAveragesTheBoltNoise) {
   }
 }
 
+// A source that states a systematic error b (ServoFeatureSource::systematicError_px): the
+// settle phase averages only to b / 10 (the noise then adds under 0.5 % to the bias' RMS)
+// and reports the bias in the tip covariance. Same seed with b = 0 and b = 0.1 px: the
+// standard error goal goes from 0.004 to 0.01 px, so the frames needed shrink as the
+// square, (0.004 / 0.01)^2 = 0.16 (asserted under 0.5: batches of 20 frames and the
+// corrections' re-weighting); the covariance's bias term b^2 against the noise term SE^2
+// per coordinate is (0.1 / 0.004)^2 = 625 times larger (asserted over 100).
+TEST(MoveVFSim, ASourcesStatedBiasEndsTheSettleSooner) {
+  vf::Scenario sc = scenario("movevf");
+  sc.hole_sigma_px = 0.0;
+  sc.hole_rotation_sigma_rad = 0.0;
+  const servo::MoveVFRequest r = acceptanceRequest();
+  const std::uint64_t seed = lt::seed(21);
+  const vf::Trial plain = vf::runTrial(sc, seed, r);
+  sc.stated_bias_px = 0.1;
+  const vf::Trial biased = vf::runTrial(sc, seed, r);
+  ASSERT_TRUE(plain.setup_ok && biased.setup_ok) << plain.message << biased.message;
+  ASSERT_EQ(plain.vf.status, servo::MoveVFStatus::kAligned) << plain.vf.report();
+  ASSERT_EQ(biased.vf.status, servo::MoveVFStatus::kAligned) << biased.vf.report();
+  std::printf(
+      "[ figure   ] seed %llu: settle %d frames (SE %.4f px) without, %d (SE %.4f px) "
+      "with 0.1 px stated\n",
+      static_cast<unsigned long long>(seed), plain.vf.settle_frames,
+      plain.vf.final_standard_error_px, biased.vf.settle_frames, biased.vf.final_standard_error_px);
+  EXPECT_LE(biased.vf.final_standard_error_px, 0.01);
+  EXPECT_GT(biased.vf.final_standard_error_px, r.settle_error_px);
+  EXPECT_LT(biased.vf.settle_frames, 0.5 * plain.vf.settle_frames)
+      << biased.vf.settle_frames << " against " << plain.vf.settle_frames;
+  EXPECT_GT(biased.vf.final_tip_covariance_left_m2.trace(),
+            100 * plain.vf.final_tip_covariance_left_m2.trace());
+}
+
 // The set-up's MoveP (tune_vf_scenario.hpp, Scenario::movep_standoff_m): the largest
 // standoff of 8 .. 2 cm that MoveP plans with 1 deg of joint margin, free roll about the
 // hole axis. Seed 1025's believed hole lies 5.1 cm behind the true one along its axis: at

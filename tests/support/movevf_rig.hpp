@@ -70,6 +70,25 @@ struct Scenario {
   Eigen::Vector3d movep_offset_m = Eigen::Vector3d::Zero();
   /// Frames without features from this frame on (tests of a lost bolt); -1: never.
   int hide_from_frame = -1;
+  /// What the bolt source states as its systematic error (ServoFeatureSource::
+  /// systematicError_px; the projected points have none, so this only tests MoveVF's use).
+  double stated_bias_px = 0.0;
+};
+
+/// A source that forwards another's points and states a systematic error.
+class StatedBias final : public models::ServoFeatureSource {
+ public:
+  StatedBias(models::ServoFeatureSource& inner, double bias_px) : inner_(inner), bias_(bias_px) {}
+  double tailOffset_m() const override { return inner_.tailOffset_m(); }
+  models::DeviceStatus start() override { return inner_.start(); }
+  models::DeviceStatus measure(models::BoltImagePoints& p) override { return inner_.measure(p); }
+  std::string sourceName() const override { return inner_.sourceName(); }
+  std::string lastError() const override { return inner_.lastError(); }
+  double systematicError_px() const override { return bias_; }
+
+ private:
+  models::ServoFeatureSource& inner_;
+  double bias_;
 };
 
 /// Loads the nominal models, the rig from the robot's stereo mount and the spec.
@@ -242,7 +261,8 @@ inline Trial runTrial(const Scenario& sc, std::uint64_t seed, servo::MoveVFReque
   };
   const servo::MoveVF vf(sc.rig);
   const auto a = std::chrono::steady_clock::now();
-  t.vf = vf.run(request, streamer, features, wait);
+  StatedBias stated(features, sc.stated_bias_px);
+  t.vf = vf.run(request, streamer, stated, wait);
   t.vf_wall_s =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - a).count() - step_s;
   // Let the joint servos settle on the last command before judging.

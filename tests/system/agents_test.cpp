@@ -142,7 +142,7 @@ TEST(AgentsOnFakeHardware, MoveVFOnImagesWithoutACameraOrABoltStopsWithTheReason
   EXPECT_THAT(report.records.at(0).message,
               HasSubstr("MoveVF features lost: features lost: MoveVF: features lost for 5 "
                         "consecutive frames (bolt, left image: no bolt within 14 px of the "
-                        "prediction (best edge score 0.00 < min_contrast 4.00)); arm stopped"));
+                        "prediction (best edge score 0.00 < min_search_score 2.00)); arm stopped"));
   EXPECT_EQ(value(report.records.at(0), "feature_source"), "images");
 }
 

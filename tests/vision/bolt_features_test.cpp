@@ -197,9 +197,10 @@ bool holds(const lw::models::PixelRegion& r, const Eigen::Vector2d& px) {
 
 }  // namespace
 
-// The source over a camera. The kinematic prediction is 12 mm off the true bolt, across
-// its image axis (4.4 px at 1.5 m: inside the acquisition search of 14 px, outside the
-// tracking search of 2 px); the first frame measures the bolt within the synthetic budget
+// The source over a camera. The kinematic prediction is 20 mm off the true bolt, across
+// its image axis (7.3 px at 1.5 m: inside the acquisition search of 14 px, outside what
+// the tracking search of 2 px reaches, 2 + 1 px of offset and 1.5 px of edge window, even
+// with a single edge); the first frame measures the bolt within the synthetic budget
 // above (0.15 px at the tip) and the camera's regions move onto it. The arm then moves the
 // bolt 30 mm across (11 px), the prediction moving with it (the same kinematic error): the
 // correction of the last frame and the arm's motion fed forward put the 2 px search on it.
@@ -212,7 +213,7 @@ TEST(StereoBoltFeatures, FollowsTheBoltAndFeedsTheArmsMotionForward) {
   // Across the bolt's image axis: perpendicular to the axis and to the viewing ray.
   const Eigen::Vector3d across =
       boltPose().linear().col(2).cross(boltPose().translation()).normalized();
-  const Eigen::Vector3d kinematic_error = 0.012 * across;
+  const Eigen::Vector3d kinematic_error = 0.020 * across;
   Eigen::Vector3d arm_motion = Eigen::Vector3d::Zero();
   bool predict_fails = false;
   const auto predict = [&](Eigen::Isometry3d& T, std::string& why) {
@@ -351,8 +352,8 @@ TEST(BoltFeatures, EndWithoutContrastTakesThePredictionsPlaceAlongTheAxis) {
     EXPECT_LT(e.dot(d[c]), 0.002 * 554.0 / 1.5 + 0.15) << "camera " << c;
   }
   lw::vision::StereoBoltFeaturesOptions so;
-  so.max_predicted_end_frames = -1;
-  EXPECT_EQ(so.validate(), "StereoBoltFeaturesOptions: max_predicted_end_frames must be >= 0");
+  so.region_margin_px = -1;
+  EXPECT_EQ(so.validate(), "StereoBoltFeaturesOptions: region_margin_px must be >= 0");
 }
 
 // One image takes another edge for the shank's end: the left image's background painted
@@ -391,4 +392,145 @@ TEST(BoltFeatures, DisagreeingEndsKeepTheOneNearThePrediction) {
   const Eigen::Vector2d true_right = *rig.right.project(rig.T_right_left() * T_true.translation());
   EXPECT_LT((m.points.tip_px[1] - true_right).norm(), 0.15);
   EXPECT_LT((m.points.tip_px[0] - tip).norm(), 0.9);
+}
+
+namespace {
+
+double angleBetween(const Eigen::Vector3d& a, const Eigen::Vector3d& b) {
+  return std::atan2(a.cross(b).norm(), a.dot(b));
+}
+
+}  // namespace
+
+// Step 4b, the kinematic prior, on the synthetic pair with 1 grey level of noise. The
+// measurement alone (no prior) is step 4's axis; with the prior its fit is a Gaussian
+// posterior, so: with sigma 0 the result is step 4's exactly; with the true axis as prior
+// (0.6 deg) the result lies within 3 of its own posterior sigmas of the truth, and that
+// sigma is under the prior's (information only adds); with a prior 3 deg off in depth
+// (about the image axis' normal in the image, which the images hardly see) the result
+// stays nearer the prior than the images' own axis is to it (the images are weaker there)
+// but is pulled off the prior towards them. Bad priors are refused by their text.
+TEST(BoltFeatures, KinematicPriorHoldsTheAxisWhereTheImagesAreWeak) {
+  const lw::models::StereoRig rig = testRig();
+  const Eigen::Isometry3d T_true = boltPose();
+  const lw::models::StereoFrame frame = renderPair(T_true, 1.0);
+  Eigen::Isometry3d T_pred = T_true;
+  T_pred.translation() += Eigen::Vector3d(0.002, -0.001, 0.001);
+  const Eigen::Vector3d z_true = T_true.linear().col(2);
+  const lw::vision::BoltMeasurement alone =
+      lw::vision::measureBolt(frame, rig, T_pred, kShape, 0.05);
+  ASSERT_TRUE(alone.ok()) << alone.message;
+
+  lw::vision::BoltAxisPrior prior;
+  prior.axis_left = z_true;
+  prior.sigma_rad = 0.0;
+  const lw::vision::BoltMeasurement off =
+      lw::vision::measureBolt(frame, rig, T_pred, kShape, 0.05, {}, prior);
+  ASSERT_TRUE(off.ok()) << off.message;
+  EXPECT_EQ(off.tip_left_m, alone.tip_left_m);
+  EXPECT_EQ(off.axis_left, alone.axis_left);
+  EXPECT_EQ(off.axis_sigma_rad, 0.0);
+
+  prior.sigma_rad = 0.6 * M_PI / 180;
+  const lw::vision::BoltMeasurement on =
+      lw::vision::measureBolt(frame, rig, T_pred, kShape, 0.05, {}, prior);
+  ASSERT_TRUE(on.ok()) << on.message;
+  EXPECT_GT(on.axis_sigma_rad, 0.0);
+  EXPECT_LT(on.axis_sigma_rad, prior.sigma_rad);
+  EXPECT_LT(angleBetween(on.axis_left, z_true), 3 * on.axis_sigma_rad);
+  const double tip_sigma_m = std::sqrt(on.tip_covariance_left_m2.trace());
+  EXPECT_GT(tip_sigma_m, 0.0);
+  EXPECT_LT((on.tip_left_m - T_true.translation()).norm(), 3 * tip_sigma_m);
+
+  // 3 deg in depth: about the axis normal to the bolt and to the left camera's ray.
+  const Eigen::Vector3d in_depth = z_true.cross(T_true.translation()).normalized();
+  prior.axis_left = Eigen::AngleAxisd(3 * M_PI / 180, in_depth) * z_true;
+  const lw::vision::BoltMeasurement tilted =
+      lw::vision::measureBolt(frame, rig, T_pred, kShape, 0.05, {}, prior);
+  ASSERT_TRUE(tilted.ok()) << tilted.message;
+  const double to_prior = angleBetween(tilted.axis_left, prior.axis_left);
+  EXPECT_GT(to_prior, 0.0);
+  EXPECT_LT(to_prior, angleBetween(alone.axis_left, prior.axis_left));
+  EXPECT_LT(angleBetween(tilted.axis_left, z_true), 3 * M_PI / 180);
+
+  prior.axis_left = 2 * z_true;
+  lw::vision::BoltMeasurement bad =
+      lw::vision::measureBolt(frame, rig, T_pred, kShape, 0.05, {}, prior);
+  EXPECT_EQ(bad.status, BoltMeasureStatus::kInvalidInput);
+  EXPECT_EQ(bad.message, "bolt: the axis prior needs a unit axis and a finite sigma_rad >= 0");
+  prior.axis_left = z_true;
+  prior.sigma_rad = -1;
+  bad = lw::vision::measureBolt(frame, rig, T_pred, kShape, 0.05, {}, prior);
+  EXPECT_EQ(bad.status, BoltMeasureStatus::kInvalidInput);
+  lw::vision::BoltMeasureOptions o;
+  o.axis_floor_px = 0;
+  EXPECT_EQ(o.validate(), "BoltMeasureOptions: axis_floor_px must be > 0");
+  lw::vision::StereoBoltFeaturesOptions so;
+  so.axis_prior_sigma_rad = -0.1;
+  EXPECT_EQ(so.validate(),
+            "StereoBoltFeaturesOptions: axis_prior_sigma_rad must be finite and >= 0");
+  so.axis_prior_sigma_rad = 0.01;
+  so.lost_frames_before_search = 0;
+  EXPECT_EQ(so.validate(), "StereoBoltFeaturesOptions: lost_frames_before_search must be >= 1");
+}
+
+// A lit limb in front of a background of its own grey: in the left image the background
+// on the +n side of the true axis (beyond the silhouette) is painted `grey` (pixels the
+// bolt partly covers mixed by their coverage). At 166 (4 grey levels of contrast
+// against the bolt's 170: a blurred step's gradient peak under min_contrast 4) that edge has too
+// few points and the axis comes from the other edge moved in by the predicted half-width: held to
+// the synthetic budget (0.15 px; the half-width's error from the prediction's 1 mm of depth is
+// 0.002 px); the right image keeps both edges. At 170 the other edge is not there at all, and the
+// lone edge is refused with both reasons; with single_edge off the first is given.
+TEST(BoltFeatures, ALimbWithoutContrastLeavesTheOtherEdge) {
+  const lw::models::StereoRig rig = testRig();
+  const Eigen::Isometry3d T_true = boltPose();
+  const Eigen::Vector2d tip = *rig.left.project(T_true.translation());
+  const Eigen::Vector2d d =
+      (tip - *rig.left.project(T_true * Eigen::Vector3d(0, 0, -0.02))).normalized();
+  const Eigen::Vector2d n(-d.y(), d.x());
+  const auto paint = [&](double grey) {
+    lw::models::StereoFrame frame = renderPair(T_true, 0.0);
+    lw::models::Image& im = frame.left;
+    for (int v = 0; v < im.height; ++v)
+      for (int u = 0; u < im.width; ++u) {
+        const Eigen::Vector2d q = Eigen::Vector2d(u, v) - tip;
+        if (q.norm() > 40 || q.dot(n) <= 0) continue;
+        std::uint8_t& g = im.data[size_t(v) * im.width + u];
+        const double covered = (g - 90) / 80.0;  // noise-free: the coverage
+        g = std::uint8_t(std::lround(170 * covered + grey * (1 - covered)));
+      }
+    return frame;
+  };
+  Eigen::Isometry3d T_pred = T_true;
+  T_pred.translation() += Eigen::Vector3d(0.002, -0.001, 0.001);
+  const Eigen::Vector2d true_tip[2] = {
+      tip, *rig.right.project(rig.T_right_left() * T_true.translation())};
+
+  lw::vision::BoltMeasurement m = lw::vision::measureBolt(paint(166), rig, T_pred, kShape, 0.05);
+  ASSERT_TRUE(m.ok()) << m.message;
+  EXPECT_NE(m.fit[0].single_edge, 0);
+  EXPECT_EQ(m.fit[1].single_edge, 0);
+  EXPECT_EQ(m.fit[0].width_px, 0.0);
+  for (int c = 0; c < 2; ++c)
+    EXPECT_LT((m.points.tip_px[c] - true_tip[c]).norm(), 0.15) << "camera " << c;
+
+  m = lw::vision::measureBolt(paint(170), rig, T_pred, kShape, 0.05);
+  EXPECT_EQ(m.status, BoltMeasureStatus::kImplausible);
+  EXPECT_NE(m.message.find("bolt, left image: too few points on the "), std::string::npos)
+      << m.message;
+  EXPECT_NE(m.message.find(" grey levels per px at the shank's width (min_weak_edge_contrast "
+                           "1.00)"),
+            std::string::npos)
+      << m.message;
+  lw::vision::BoltMeasureOptions o;
+  o.single_edge = false;
+  m = lw::vision::measureBolt(paint(166), rig, T_pred, kShape, 0.05, o);
+  EXPECT_EQ(m.status, BoltMeasureStatus::kImplausible);
+  EXPECT_EQ(m.message.rfind("bolt, left image: too few points on the ", 0), 0u) << m.message;
+  o.min_weak_edge_contrast = -1;
+  EXPECT_EQ(o.validate(), "BoltMeasureOptions: min_weak_edge_contrast must be >= 0");
+  o.min_weak_edge_contrast = 1;
+  o.min_search_score = -1;
+  EXPECT_EQ(o.validate(), "BoltMeasureOptions: min_search_score must be >= 0");
 }

@@ -11,6 +11,7 @@
 #include <linework/models/number_text.hpp>
 #include <linework/vision/bolt_features.hpp>
 
+#include "bolt_axis_fit.hpp"
 #include "bolt_shank_fit.hpp"
 
 namespace linework::vision {
@@ -18,6 +19,9 @@ namespace linework::vision {
 namespace {
 
 const char* const kCameraName[2] = {"left", "right"};
+// Step 4b's along-axis sigmas of an image's tip (px): an end that step 4 used, the
+// prediction's place when neither was, an end not used while the other image's was.
+constexpr double kEndSigmaPx = 0.5, kPredictedEndSigmaPx = 1.0, kUnusedEndSigmaPx = 10.0;
 
 std::string num(double v, int digits = 2) { return models::fixedText(v, digits); }
 
@@ -188,6 +192,8 @@ bool peak(F f, double lo, double hi, double h, double floor, double& t_peak, dou
 struct LineFit {
   double a = 0, b = 0, rms = 0;  // t = a + b s
   int n = 0;
+  double s_mean = 0, s_ss = 0;  // the kept points' mean s and sum of (s - s_mean)^2
+  double s_min = 0, s_max = 0;
 };
 
 /// Least squares t = a + b s, refitted without the points beyond max(3 sigma, 0.3 px)
@@ -210,6 +216,10 @@ bool fitLine(const std::vector<Eigen::Vector2d>& st, LineFit& out) {
     const Eigen::VectorXd r = y - A * x;
     out.a = x(0), out.b = x(1), out.n = int(pts.size());
     out.rms = std::sqrt(r.squaredNorm() / std::max<double>(1, double(pts.size()) - 2));
+    out.s_mean = A.col(1).mean();
+    out.s_ss = (A.col(1).array() - out.s_mean).square().sum();
+    out.s_min = A.col(1).minCoeff();
+    out.s_max = A.col(1).maxCoeff();
     std::vector<double> mag(size_t(r.size()));
     for (Eigen::Index i = 0; i < r.size(); ++i) mag[size_t(i)] = std::abs(r(i));
     std::nth_element(mag.begin(), mag.begin() + long(mag.size() / 2), mag.end());
@@ -228,9 +238,9 @@ std::string fitImage(const Gradient& g, const Predicted2D& p, const BoltMeasureO
                      BoltImageFit& fit) {
   const double search_px = o.search_px;
   const auto [offset, score] = searchOffset(g, p, search_px);
-  if (score < o.min_contrast)
+  if (score < o.min_search_score)
     return "no bolt within " + num(search_px, 0) + " px of the prediction (best edge score " +
-           num(score) + " < min_contrast " + num(o.min_contrast) + ")";
+           num(score) + " < min_search_score " + num(o.min_search_score) + ")";
   const double hw = p.half_width_px;
   const Eigen::Vector2d tip0 = p.tip + offset;
   // Step 2: the two silhouette edges in the (d, n) frame at the searched tip.
@@ -246,22 +256,54 @@ std::string fitImage(const Gradient& g, const Predicted2D& p, const BoltMeasureO
     }
   }
   LineFit line[2];
+  std::string unusable[2];  // why each side cannot be used; empty: usable
   for (int k = 0; k < 2; ++k) {
+    const std::string edge = k == 0 ? "+n" : "-n";
     if (int(side[k].size()) < o.min_edge_points || !fitLine(side[k], line[k]) ||
         line[k].n < o.min_edge_points)
-      return "too few points on the " + std::string(k == 0 ? "+n" : "-n") + " edge (" +
-             std::to_string(side[k].size()) + " < " + std::to_string(o.min_edge_points) + ")";
-    if (!o.shank_model && line[k].rms > o.max_edge_rms_px)  // the model has its own check
-      return "edge residual " + num(line[k].rms) + " px > max_edge_rms_px " +
-             num(o.max_edge_rms_px);
+      unusable[k] = "too few points on the " + edge + " edge (" + std::to_string(side[k].size()) +
+                    " < " + std::to_string(o.min_edge_points) + ")";
+    else if (!o.shank_model && line[k].rms > o.max_edge_rms_px)  // the model has its own check
+      unusable[k] = edge + " edge residual " + num(line[k].rms) + " px > max_edge_rms_px " +
+                    num(o.max_edge_rms_px);
   }
-  const double s_mid = 0.5 * (p.length_px - p.end_offset_px);
-  const double width = (line[0].a - line[1].a) + (line[0].b - line[1].b) * s_mid;
-  if (std::abs(width - 2 * hw) > o.width_tolerance * 2 * hw)
-    return "shank " + num(width) + " px wide, expected " + num(2 * hw) + " px";
-  // The axis in raw pixels: t_axis(s) = (a+ + a-)/2 + (b+ + b-)/2 s, s backwards from tip0.
-  double a_axis = 0.5 * (line[0].a + line[1].a);
-  double b_axis = 0.5 * (line[0].b + line[1].b);
+  const bool both = unusable[0].empty() && unusable[1].empty();
+  if (!both && !(o.single_edge && (unusable[0].empty() || unusable[1].empty())))
+    return unusable[0].empty() ? unusable[1] : unusable[0];
+  // The axis in raw pixels, t_axis(s) = a + b s, s backwards from tip0: the two edges'
+  // mid-line, or one edge moved in by the predicted half-width (step 2's single edge).
+  double a_axis, b_axis;
+  const LineFit* used[2] = {&line[0], &line[1]};
+  int n_used = 2;
+  if (both) {
+    const double s_mid = 0.5 * (p.length_px - p.end_offset_px);
+    const double width = (line[0].a - line[1].a) + (line[0].b - line[1].b) * s_mid;
+    if (std::abs(width - 2 * hw) > o.width_tolerance * 2 * hw)
+      return "shank " + num(width) + " px wide, expected " + num(2 * hw) + " px";
+    a_axis = 0.5 * (line[0].a + line[1].a);
+    b_axis = 0.5 * (line[0].b + line[1].b);
+    fit.width_px = width;
+  } else {
+    const int k = unusable[0].empty() ? 0 : 1;
+    a_axis = line[k].a - (k == 0 ? hw : -hw);
+    b_axis = line[k].b;
+    // The other silhouette edge must be there, if weak: a lone edge could be the other
+    // side's (the axis then a shank width off) or a background edge.
+    const double other = k == 0 ? -1.0 : 1.0;
+    double weak = 0;
+    int nw = 0;
+    for (double s = 1.0; s <= p.length_px - p.end_offset_px - 0.5; s += 1.0, ++nw) {
+      const double t = a_axis + b_axis * s + other * hw;
+      weak += g.along(tip0 - s * p.d + t * p.n, p.n);
+    }
+    if (nw == 0 || weak / nw < o.min_weak_edge_contrast)
+      return unusable[1 - k] + "; the other edge has " + num(nw ? weak / nw : 0.0) +
+             " grey levels per px at the shank's width (min_weak_edge_contrast " +
+             num(o.min_weak_edge_contrast) + ")";
+    used[0] = &line[k];
+    n_used = 1;
+    fit.single_edge = k == 0 ? 1 : -1;
+  }
   if (o.shank_model) {  // step 2b: the shaded cylinder's axis instead of the edges' mid-line
     detail::ShankSamples in;
     in.grey = [&g](const Eigen::Vector2d& q, double& v) { return g.greyAt(q, v); };
@@ -296,16 +338,34 @@ std::string fitImage(const Gradient& g, const Predicted2D& p, const BoltMeasureO
            3.0;
   };
   fit.end_seen = peak(f_end, -3.0, 2.0, 0.25, o.min_contrast, u_end, v_end);
-  if (!fit.end_seen) u_end = 0.0;  // the prediction's end moved across; stereo decides
+  // Not seen: the prediction's end moved across onto the fitted axis (not the search's
+  // along offset, which the edges do not fix); stereo decides.
+  if (!fit.end_seen) u_end = dir.dot(p.tip + p.end_offset_px * p.d - on_axis);
   fit.axis_dir = dir;
   fit.end_px = on_axis + u_end * dir;
   fit.tip_px = fit.end_px - p.end_offset_px * dir;
   fit.axis_point_px = fit.tip_px;
-  fit.width_px = width;
-  fit.edge_points = line[0].n + line[1].n;
-  fit.edge_rms_px = std::sqrt(0.5 * (line[0].rms * line[0].rms + line[1].rms * line[1].rms));
-  fit.axis_sigma_px = 0.5 * std::sqrt(line[0].rms * line[0].rms / line[0].n +
-                                      line[1].rms * line[1].rms / line[1].n);
+  // The axis' standard errors: the mid-line's are half the root sum of the two edges'
+  // variances; a single edge's are its own.
+  double var_a = 0, var_b = 0, s_mean = 0, s_min = 1e9, s_max = -1e9, rms2 = 0;
+  fit.edge_points = 0;
+  for (int i = 0; i < n_used; ++i) {
+    const LineFit& l = *used[i];
+    var_a += l.rms * l.rms / l.n;
+    var_b += l.rms * l.rms / l.s_ss;
+    s_mean += l.s_mean / n_used;
+    s_min = std::min(s_min, l.s_min);
+    s_max = std::max(s_max, l.s_max);
+    rms2 += l.rms * l.rms / n_used;
+    fit.edge_points += l.n;
+  }
+  const double scale = n_used == 2 ? 0.5 : 1.0;
+  fit.edge_rms_px = std::sqrt(rms2);
+  fit.axis_sigma_px = scale * std::sqrt(var_a);
+  fit.axis_angle_sigma_rad = scale * std::sqrt(var_b);
+  // The edge lines' s counts back from tip0, which is (u_end - end_offset_px) behind tip_px.
+  fit.centroid_back_px = s_mean + u_end - p.end_offset_px;
+  fit.fitted_length_px = s_max - s_min;
   return {};
 }
 
@@ -338,17 +398,21 @@ std::string BoltMeasureOptions::validate() const {
     return "BoltMeasureOptions: search_px must be in (0, 200], got " + num(search_px);
   if (!(visible_length_m > 0)) return "BoltMeasureOptions: visible_length_m must be > 0";
   if (!(min_contrast >= 0)) return "BoltMeasureOptions: min_contrast must be >= 0";
+  if (!(min_search_score >= 0)) return "BoltMeasureOptions: min_search_score must be >= 0";
+  if (!(min_weak_edge_contrast >= 0))
+    return "BoltMeasureOptions: min_weak_edge_contrast must be >= 0";
   if (min_edge_points < 3) return "BoltMeasureOptions: min_edge_points must be >= 3";
   if (!(max_edge_rms_px > 0)) return "BoltMeasureOptions: max_edge_rms_px must be > 0";
   if (!(width_tolerance > 0 && width_tolerance < 1))
     return "BoltMeasureOptions: width_tolerance must be in (0, 1), got " + num(width_tolerance);
   if (!(min_plane_angle_rad > 0 && min_plane_angle_rad < M_PI / 2))
     return "BoltMeasureOptions: min_plane_angle_rad must be in (0, pi/2)";
-  if (!(max_tip_disagreement_m > 0) || !(max_prediction_error_m > 0))
-    return "BoltMeasureOptions: max_tip_disagreement_m and max_prediction_error_m must be > 0";
+  if (!(max_tip_disagreement_px > 0) || !(max_prediction_error_m > 0))
+    return "BoltMeasureOptions: max_tip_disagreement_px and max_prediction_error_m must be > 0";
   if (!(max_model_shift_px > 0)) return "BoltMeasureOptions: max_model_shift_px must be > 0";
   if (!(max_model_rms > 0)) return "BoltMeasureOptions: max_model_rms must be > 0";
   if (!(shank_blur_px > 0)) return "BoltMeasureOptions: shank_blur_px must be > 0";
+  if (!(axis_floor_px > 0)) return "BoltMeasureOptions: axis_floor_px must be > 0";
   return {};
 }
 
@@ -358,8 +422,10 @@ std::string StereoBoltFeaturesOptions::validate() const {
   if (!(acquire_search_px >= measure.search_px))
     return "StereoBoltFeaturesOptions: acquire_search_px must be >= measure.search_px";
   if (!(region_margin_px >= 0)) return "StereoBoltFeaturesOptions: region_margin_px must be >= 0";
-  if (max_predicted_end_frames < 0)
-    return "StereoBoltFeaturesOptions: max_predicted_end_frames must be >= 0";
+  if (lost_frames_before_search < 1)
+    return "StereoBoltFeaturesOptions: lost_frames_before_search must be >= 1";
+  if (!(axis_prior_sigma_rad >= 0) || !std::isfinite(axis_prior_sigma_rad))
+    return "StereoBoltFeaturesOptions: axis_prior_sigma_rad must be finite and >= 0";
   return {};
 }
 
@@ -383,9 +449,12 @@ namespace {
 
 /// Step 4's place of the tip along the measured axis (t, m, from x0): the images' ends
 /// (t_c of those that saw one), or, with end_from_prediction, the prediction's (t_pred)
-/// when neither saw it, and of two that disagree the one within max_tip_disagreement_m of
-/// the prediction. "" on success, else why.
-std::string tipAlongAxis(const bool seen[2], const double t_c[2], double t_pred,
+/// when neither saw it, and of two that disagree the one within max_tip_disagreement_px of
+/// the prediction. Distances along the axis are compared in px of the image that sees the
+/// axis most foreshortened (px_per_m: its px per m along the axis at the tip): an end's
+/// error is a fraction of a px in the image, which is millimetres along an axis seen at a
+/// slant. "" on success, else why.
+std::string tipAlongAxis(const bool seen[2], const double t_c[2], double t_pred, double px_per_m,
                          const BoltMeasureOptions& o, double& t_tip, bool& predicted) {
   predicted = false;
   if (!seen[0] && !seen[1]) {
@@ -394,15 +463,17 @@ std::string tipAlongAxis(const bool seen[2], const double t_c[2], double t_pred,
     predicted = true;
     return "";
   }
-  if (seen[0] && seen[1] && std::abs(t_c[0] - t_c[1]) > o.max_tip_disagreement_m) {
+  const double max_m = o.max_tip_disagreement_px / px_per_m;
+  if (seen[0] && seen[1] && std::abs(t_c[0] - t_c[1]) > max_m) {
     const std::string why = "bolt: the two images put the tip " +
-                            num(1e3 * std::abs(t_c[0] - t_c[1])) +
-                            " mm apart along the axis (max_tip_disagreement_m " +
-                            num(1e3 * o.max_tip_disagreement_m) + " mm)";
+                            num(1e3 * std::abs(t_c[0] - t_c[1])) + " mm (" +
+                            num(std::abs(t_c[0] - t_c[1]) * px_per_m) +
+                            " px) apart along the axis (max_tip_disagreement_px " +
+                            num(o.max_tip_disagreement_px) + ")";
     if (!o.end_from_prediction) return why;
     // One image took another edge for the end: the one that agrees with the prediction.
     const int near = std::abs(t_c[0] - t_pred) <= std::abs(t_c[1] - t_pred) ? 0 : 1;
-    if (std::abs(t_c[near] - t_pred) > o.max_tip_disagreement_m) return why;
+    if (std::abs(t_c[near] - t_pred) > max_m) return why;
     t_tip = t_c[near];
     return "";
   }
@@ -421,9 +492,14 @@ BoltMeasurement failed(BoltMeasureStatus status, std::string message) {
 
 BoltMeasurement measureBolt(const models::StereoFrame& frame, const models::StereoRig& rig,
                             const Eigen::Isometry3d& T_left_tip, const BoltShape& shape,
-                            double tail_offset_m, const BoltMeasureOptions& o) {
+                            double tail_offset_m, const BoltMeasureOptions& o,
+                            const BoltAxisPrior& prior) {
   if (const std::string why = o.validate(); !why.empty())
     return failed(BoltMeasureStatus::kInvalidInput, why);
+  if (!(prior.sigma_rad >= 0) || !std::isfinite(prior.sigma_rad) ||
+      !(std::abs(prior.axis_left.norm() - 1) < 1e-6))
+    return failed(BoltMeasureStatus::kInvalidInput,
+                  "bolt: the axis prior needs a unit axis and a finite sigma_rad >= 0");
   if (!(tail_offset_m > 0))
     return failed(BoltMeasureStatus::kInvalidInput, "bolt: tail_offset_m must be > 0");
   const models::PinholeCamera* cams[2] = {&rig.left, &rig.right};
@@ -504,12 +580,60 @@ BoltMeasurement measureBolt(const models::StereoFrame& frame, const models::Ster
     t_c[c] = (b * e - d) / den;
   }
   const bool seen[2] = {m.fit[0].end_seen, m.fit[1].end_seen};
+  // The smaller of the two images' px per m along the axis, at the predicted tip.
+  double px_per_m = 1e9;
+  for (int c = 0; c < 2; ++c) {
+    const Eigen::Vector3d X = T_cam_tip[c].translation(),
+                          du = T_cam_tip[c].linear() * (T_left_tip.linear().transpose() * u);
+    const auto a = cams[c]->project(X), b = cams[c]->project(X + 1e-3 * du);
+    if (a && b) px_per_m = std::min(px_per_m, 1e3 * (*b - *a).norm());
+  }
+  px_per_m = std::max(px_per_m, 1.0);  // an axis seen end-on: the check in mm then
   double t_tip = 0;
-  if (const std::string why =
-          tipAlongAxis(seen, t_c, u.dot(T_left_tip.translation() - x0), o, t_tip, m.end_predicted);
+  if (const std::string why = tipAlongAxis(seen, t_c, u.dot(T_left_tip.translation() - x0),
+                                           px_per_m, o, t_tip, m.end_predicted);
       !why.empty())
     return failed(BoltMeasureStatus::kImplausible, why);
-  const Eigen::Vector3d tip = x0 + t_tip * u;
+  Eigen::Vector3d tip = x0 + t_tip * u;
+  if (prior.sigma_rad > 0) {  // step 4b
+    detail::AxisFitInput in;
+    const Eigen::Isometry3d T_cam_left[2] = {Eigen::Isometry3d::Identity(), rig.T_right_left()};
+    for (int c = 0; c < 2; ++c) {
+      const BoltImageFit& f = m.fit[c];
+      detail::AxisLine& l = in.line[c];
+      l.camera = cams[c];
+      l.T_cam_left = T_cam_left[c];
+      l.point_px = f.tip_px;
+      l.dir = f.axis_dir;
+      l.centroid_back_px = f.centroid_back_px;
+      // The floor at both ends of the fitted shank (independent): sigma^2 / 2 at the
+      // centroid, 2 sigma^2 / L^2 on the angle.
+      const double floor2 = o.axis_floor_px * o.axis_floor_px;
+      const double L = std::max(1.0, f.fitted_length_px);
+      l.sigma_across_px = std::sqrt(f.axis_sigma_px * f.axis_sigma_px + 0.5 * floor2);
+      l.sigma_angle_rad =
+          std::sqrt(f.axis_angle_sigma_rad * f.axis_angle_sigma_rad + 2 * floor2 / (L * L));
+      // The tip's place along the line: an end step 4 used, half a px; the prediction's
+      // when neither image's end was used, a px; an end not seen or not used while the
+      // other image's is, hardly constraining.
+      const bool used = seen[c] && std::abs(t_c[c] - t_tip) * px_per_m <= o.max_tip_disagreement_px;
+      l.sigma_along_px = used              ? kEndSigmaPx
+                         : m.end_predicted ? kPredictedEndSigmaPx
+                                           : kUnusedEndSigmaPx;
+    }
+    in.tip_m = tip;
+    in.axis = u;
+    in.prior_axis = prior.axis_left;
+    in.sigma_prior_rad = prior.sigma_rad;
+    detail::AxisFit af;
+    if (!detail::fitAxis(in, af))
+      return failed(BoltMeasureStatus::kImplausible,
+                    "bolt: the axis fit with the kinematic prior has no solution");
+    tip = af.tip_m;
+    u = af.axis;
+    m.tip_covariance_left_m2 = af.tip_covariance_m2;
+    m.axis_sigma_rad = af.axis_sigma_rad;
+  }
   if ((tip - T_left_tip.translation()).norm() > o.max_prediction_error_m)
     return failed(BoltMeasureStatus::kImplausible,
                   "bolt: measured " + num(1e3 * (tip - T_left_tip.translation()).norm(), 1) +
@@ -581,6 +705,7 @@ void StereoBoltFeatures::setRegions(const Eigen::Isometry3d& T_left_tip) {
 models::DeviceStatus StereoBoltFeatures::start() {
   correction_.setIdentity();
   acquired_ = false;
+  lost_in_row_ = 0;
   last_ = {};
   Eigen::Isometry3d T;
   std::string why;
@@ -609,11 +734,19 @@ models::DeviceStatus StereoBoltFeatures::measure(BoltImagePoints& points) {
   last_prediction_ = T_pred;
   BoltMeasureOptions o = options_.measure;
   if (!acquired_) o.search_px = options_.acquire_search_px;
-  o.end_from_prediction = acquired_ && frames_since_end_ < options_.max_predicted_end_frames;
-  last_ = measureBolt(frame, rig_, T_pred, shape_, options_.tail_offset_m, o);
+  // Where neither image sees the shank's end, its place along the axis is the
+  // prediction's: the last measured end's moved by the arm, or before any, the believed
+  // kinematics' (class comment).
+  o.end_from_prediction = true;
+  BoltAxisPrior prior;
+  prior.axis_left = T_kin.linear().col(2).normalized();
+  prior.sigma_rad = options_.axis_prior_sigma_rad;
+  last_ = measureBolt(frame, rig_, T_pred, shape_, options_.tail_offset_m, o, prior);
   if (!last_.ok()) {
     last_error_ = last_.message;
-    acquired_ = false;
+    // The correction stays good while the arm's motion is fed forward; only a run of lost
+    // frames (the bolt not where it is predicted) widens the search again.
+    if (++lost_in_row_ >= options_.lost_frames_before_search) acquired_ = false;
     setRegions(T_pred);
     return models::DeviceStatus::kNoData;
   }
@@ -626,7 +759,7 @@ models::DeviceStatus StereoBoltFeatures::measure(BoltImagePoints& points) {
   T_meas.translation() = last_.tip_left_m;
   correction_ = T_meas * T_kin.inverse();
   acquired_ = true;
-  frames_since_end_ = last_.end_predicted ? frames_since_end_ + 1 : 0;
+  lost_in_row_ = 0;
   setRegions(T_meas);
   points = last_.points;
   last_error_.clear();

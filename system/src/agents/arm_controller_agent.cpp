@@ -194,6 +194,9 @@ class ArmControllerAgent final : public HostedAgent {
     detail::addValue(r, "iterations", double(s.iterations), 0);
     detail::addValue(r, "final_error_px", s.final_error_px, 3);
     detail::addValue(r, "final_controllable_error_px", s.final_controllable_error_px, 4);
+    detail::addValue(r, "final_standard_error_px", s.final_standard_error_px, 4);
+    detail::addValue(r, "settle_frames", double(s.settle_frames), 0);
+    detail::addValue(r, "settle_corrections", double(s.settle_corrections), 0);
     // MoveVF's hole input, for the truth observer's true_input_* figures.
     r.values.emplace_back("hole_input_left_m", detail::vectorText(req.T_left_hole.translation()));
     r.values.emplace_back("hole_input_axis_left",

@@ -80,11 +80,17 @@
 //      the depth noise), e = m - s*, J at the averaged points, the controllable error
 //      J J+ e and its standard error SE = sqrt(tr(D P C P^T D) / 8 / n) (C the per-frame
 //      covariance of s from the sums, P = J J+, D the pixel scale): RMS px like error_px;
-//   4. if SE <= settle_error_px and |J J+ e| < tolerance_px: the last correction
+//   4. if SE <= SE* and |J J+ e| < max(tolerance_px, SE*): the last correction
 //      d = -J+ e is commanded, settle_wait_frames pass, kAligned. Else if the error is
 //      significant (> 2 SE) or SE is reached: the correction d = -J+ e (a displacement of
 //      the tip frame, m and rad) is commanded over the fewest frames that respect
 //      max_velocity_mps and max_angular_velocity_radps, then step 1. Else: step 2.
+//
+// SE* = max(settle_error_px, b / 10), b the source's systematic error per coordinate
+// (ServoFeatureSource::systematicError_px; 0 for the projected points): averaging the
+// noise below a tenth of a bias that stays changes the end error's RMS by under 0.5 %,
+// and a tolerance under the standard error could not be decided. The reported tip
+// covariance adds b^2 per coordinate to the averaged noise's.
 //
 // A correction does not discard the frames averaged so far: they are shifted by its
 // predicted image change a = J d (sums: s += a, s s^T and T, B accordingly; |d| is small,
@@ -221,10 +227,11 @@ struct MoveVFSummary {
   /// The covariance of the tip's place against the goal that the images put it at, from
   /// the last settle decision: J+ (C / n) J+^T (C the per-frame covariance of the 8
   /// features, n the frames averaged, J+ as in the control law), its translation block in
-  /// the believed left camera frame, m^2. What it leaves out: the hole measurement (the
-  /// goal's own error, request.T_left_hole), biases of the features (a static scene's
-  /// detector bias does not average away), the last correction's execution error (10 % of
-  /// a step that is itself within the standard error). NaN without a settle phase.
+  /// the believed left camera frame, m^2, with the source's stated systematic error added
+  /// per coordinate (file comment, "Settle"). What it leaves out: the hole measurement (the
+  /// goal's own error, request.T_left_hole), biases of the features beyond the stated one, the last
+  /// correction's execution error (10 % of a step that is itself within the standard error). NaN
+  /// without a settle phase.
   Eigen::Matrix3d final_tip_covariance_left_m2 =
       Eigen::Matrix3d::Constant(std::numeric_limits<double>::quiet_NaN());
   std::vector<MoveVFSample> history;

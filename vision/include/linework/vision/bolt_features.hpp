@@ -21,7 +21,7 @@
 //     bars parallel to the bolt a few shank widths away and must not win on contrast
 //     alone. Along the axis the edges say nothing, and a tip in front of a surface of its
 //     own grey has no end contrast, so the along-axis search is short and step 3 finds
-//     the end. A best score under min_contrast is "not found".
+//     the end. A best score under min_search_score is "not found".
 //  2. Edges. Cross-sections every 0.5 px along the shank from beyond the chamfer give, on
 //     each side, the sub-pixel peak of |g . n| within +-1.5 px of the predicted edge
 //     (a parabola through the best sample and its neighbours, 0.25 px apart). Each side's
@@ -31,7 +31,11 @@
 //     mid-line of the two; the shank's width at the middle section must be within
 //     width_tolerance of 2 k r (a background edge paired with one silhouette edge has
 //     another width). The axis' standard error across the line is
-//     sqrt(var_+ / n_+ + var_- / n_-) / 2.
+//     sqrt(var_+ / n_+ + var_- / n_-) / 2, at the points' centroid. Single edge
+//     (single_edge): a side with too few points or a residual above max_edge_rms_px (a lit
+//     limb in front of a background of its own grey) leaves the other side's line moved
+//     in by k r, if the weak side still shows min_weak_edge_contrast at the shank's width
+//     (a lone edge could be the other side's, or the background's).
 // 2b. Shank model (shank_model; off by default). The edges' peaks are biased where the
 //     shading falls off toward the lit limb (the rendered bolt: 0.1-0.45 px toward its
 //     shadow side), so the axis can instead come from a fit of a blurred, shaded cylinder
@@ -45,7 +49,9 @@
 //     +-0.4 k r across) from 3 px before to 2 px beyond the searched end (behind the
 //     shank are the fingers, whose edge must not be taken) is the silhouette's end; under
 //     min_contrast the end is not seen in this image (a tip in front of a surface of its
-//     own grey) and the stereo step uses the other image's. The
+//     own grey): its place is then the prediction's end moved across onto the fitted axis
+//     (not the search's along offset, which the edges do not fix), and the stereo step
+//     uses the other image's. The
 //     tip centre is behind it by the extent of the tip's outline along d, computed by
 //     projecting the tip face's rim (radius r - c) and the chamfer's base (r, at -c) at the
 //     predicted pose: a disc seen at an angle is an ellipse, and its far rim, not its
@@ -55,11 +61,22 @@
 //     signed like the prediction's z). Planes within min_plane_angle_rad of each other
 //     (the axis along the epipolar lines) do not fix it: kDegenerate. Each image's tip
 //     ray meets the axis at its closest point; the two are averaged (they must agree within
-//     max_tip_disagreement_m), or the one image's that saw its end is taken; neither: the
-//     frame is kImplausible, unless end_from_prediction (then the prediction's place on the
-//     measured axis, end_predicted; and of two disagreeing ends the one near it). Tip T and tail B
-//     = T - b a (b the source's tail offset) are projected back into both believed cameras,
-//     distortion included: raw pixels that are consistent with the believed rig by construction.
+//     max_tip_disagreement_px, in px of the image that sees the axis most foreshortened:
+//     an end's error is a fraction of a px, millimetres along an axis seen at a slant), or the one
+//     image's that saw its end is taken; neither: the frame is kImplausible, unless
+//     end_from_prediction (then the prediction's place on the measured axis, end_predicted; and of
+//     two disagreeing ends the one near it).
+// 4b. Kinematic prior (a BoltAxisPrior with sigma_rad > 0). The planes' intersection is
+//     exact for the two lines but tilts in depth with their angle errors (a 12 px shank at
+//     1.5 m with a 0.3 m baseline: several degrees per degree of line angle), while the
+//     believed kinematics know the axis to the grasp, mount and joint errors. The axis is
+//     then the maximum a posteriori fit of both images' lines, each weighted by its edge
+//     fit's standard errors with axis_floor_px added at both ends of the fitted shank (the
+//     edges' measured bias), the tip's place from step 4, and the prior direction
+//     (vision/src/bolt_axis_fit.hpp has the residuals). Its covariance is reported.
+//  5. Points. Tip T and tail B = T - b a (b the source's tail offset) are projected back
+//     into both believed cameras, distortion included: raw pixels that are consistent with
+//     the believed rig by construction.
 //
 // Failures are statuses with a message naming the camera and the check, never a point:
 // kNotFound (no bar near the prediction), kImplausible (too few edge points, residuals,
@@ -72,6 +89,7 @@
 #pragma once
 
 #include <Eigen/Geometry>
+#include <cmath>
 #include <functional>
 #include <memory>
 #include <string>
@@ -96,12 +114,27 @@ struct BoltShape {
 struct BoltMeasureOptions {
   double search_px = 6.0;          ///< Half-size of the search around the prediction, > 0.
   double visible_length_m = 0.04;  ///< Shank behind the tip that is used, > 0.
-  double min_contrast = 4.0;       ///< Grey levels per px of edge, >= 0.
-  int min_edge_points = 6;         ///< Per side, >= 3.
-  double max_edge_rms_px = 0.35;   ///< Line fit residual, > 0.
-  double width_tolerance = 0.3;    ///< Relative, in (0, 1).
+  double min_contrast = 4.0;       ///< Grey levels per px of an edge or end point, >= 0.
+  /// Step 1's best score below which the bolt is not found, >= 0. The score's weaker edge
+  /// can be a lit limb in front of a background of its own grey, so it is lower than
+  /// min_contrast; the gradient's noise (1 grey level of image noise) is about 0.35 per px
+  /// and averages over the sections to under 0.1.
+  double min_search_score = 2.0;
+  int min_edge_points = 6;       ///< Per side, >= 3.
+  double max_edge_rms_px = 0.6;  ///< Line fit residual, > 0.
+  double width_tolerance = 0.3;  ///< Relative, in (0, 1).
+  /// Where one silhouette edge has too few points or too high a residual (a lit limb in
+  /// front of a background of its own grey), the axis from the other edge moved in by the
+  /// predicted half-width k r, if the other edge still shows min_weak_edge_contrast at the
+  /// shank's width (else the lone edge could be the other side's, or the background's);
+  /// false: such a frame is lost.
+  bool single_edge = true;
+  /// Grey levels per px, >= 0: the mean |g . n| of 1 grey level of image noise is 0.28.
+  double min_weak_edge_contrast = 1.0;
   double min_plane_angle_rad = 0.05;
-  double max_tip_disagreement_m = 0.004;
+  /// Largest distance of the two images' tip places along the axis, in px of the image
+  /// that sees the axis most foreshortened, > 0: an end is localised to about half a px.
+  double max_tip_disagreement_px = 2.0;
   double max_prediction_error_m = 0.06;
   /// Step 2b: the axis from the shaded-cylinder fit of the grey levels instead of the
   /// mid-line of the two edge lines. Off by default: in the rendered scene it removes most
@@ -110,7 +143,7 @@ struct BoltMeasureOptions {
   bool shank_model = false;
   /// Where neither image sees the shank's end, take the tip's place along the measured
   /// axis from the prediction (its closest point on the axis) instead of failing; where
-  /// the two images' ends disagree, the one within max_tip_disagreement_m of it.
+  /// the two images' ends disagree, the one within max_tip_disagreement_px of it.
   /// For a prediction that a recent measurement of the end corrected (StereoBoltFeatures
   /// sets it): the along-axis error is then the arm's motion since, not the kinematic
   /// error; the across-axis measurement is the images' in any case.
@@ -120,7 +153,18 @@ struct BoltMeasureOptions {
   /// The camera's blur (Gaussian sigma, px), > 0: the simulated camera's supersampling,
   /// MSAA and resampling give about 0.45; a real camera's comes from its optics.
   double shank_blur_px = 0.45;
+  /// Step 4b: the across-axis uncertainty added at each end of an image's fitted shank, px,
+  /// > 0: the bias the edges' peaks have on a shaded shank (the bench measures it: a few
+  /// tenths of a px in the rendered scene).
+  double axis_floor_px = 0.25;
   std::string validate() const;  ///< Empty when usable, else the reason.
+};
+
+/// Step 4b's prior: the bolt's axis as the believed kinematics put it (uncorrected by any
+/// measurement, so that frames do not count their own past twice).
+struct BoltAxisPrior {
+  Eigen::Vector3d axis_left = Eigen::Vector3d::UnitZ();  ///< Unit, believed left camera frame.
+  double sigma_rad = 0.0;  ///< Per axis across the direction, >= 0; 0: no prior (step 4's axis).
 };
 
 enum class BoltMeasureStatus { kOk, kNotFound, kImplausible, kDegenerate, kInvalidInput };
@@ -132,10 +176,15 @@ struct BoltImageFit {
   Eigen::Vector2d axis_dir = Eigen::Vector2d::UnitX();      ///< Tail to tip.
   Eigen::Vector2d end_px = Eigen::Vector2d::Zero();         ///< The silhouette's end.
   Eigen::Vector2d tip_px = Eigen::Vector2d::Zero();         ///< The tip face's centre.
-  double width_px = 0.0;
+  double width_px = 0.0;  ///< The two edges' distance (0 with a single edge).
+  /// 0: both edges; +1 or -1: only the +n or -n edge (BoltMeasureOptions::single_edge).
+  int single_edge = 0;
   double edge_rms_px = 0.0;
-  double axis_sigma_px = 0.0;  ///< Standard error of the axis across it.
-  int edge_points = 0;         ///< Both sides, after rejection.
+  double axis_sigma_px = 0.0;         ///< Standard error of the axis across it, at the centroid.
+  double axis_angle_sigma_rad = 0.0;  ///< Standard error of axis_dir.
+  double centroid_back_px = 0.0;      ///< The fitted edge points' centroid behind tip_px.
+  double fitted_length_px = 0.0;      ///< The fitted edge points' extent along the axis.
+  int edge_points = 0;                ///< Both sides, after rejection.
   /// The silhouette's end had contrast; false: tip_px is the prediction's, moved across.
   bool end_seen = false;
   double model_rms = 0.0;  ///< Step 2b's residual, grey levels (0 without it).
@@ -150,14 +199,20 @@ struct BoltMeasurement {
   Eigen::Vector3d axis_left = Eigen::Vector3d::UnitZ();  ///< Unit, out of the tip.
   BoltImageFit fit[2];
   bool end_predicted = false;  ///< The tip's place along the axis is the prediction's.
+  /// Step 4b's (zero without a prior): the tip's covariance and the axis' standard error
+  /// per direction across it.
+  Eigen::Matrix3d tip_covariance_left_m2 = Eigen::Matrix3d::Zero();
+  double axis_sigma_rad = 0.0;
   bool ok() const { return status == BoltMeasureStatus::kOk; }
 };
 
-/// The file comment's steps 1-4 on one frame. `T_left_tip_predicted` in the believed left
-/// camera frame; `tail_offset_m` > 0 is b. Never throws for bad images or poses (statuses).
+/// The file comment's steps 1-5 on one frame. `T_left_tip_predicted` in the believed left
+/// camera frame; `tail_offset_m` > 0 is b; `prior` for step 4b (its axis unit and its sigma
+/// finite, or kInvalidInput). Never throws for bad images or poses (statuses).
 BoltMeasurement measureBolt(const models::StereoFrame& frame, const models::StereoRig& rig,
                             const Eigen::Isometry3d& T_left_tip_predicted, const BoltShape& shape,
-                            double tail_offset_m, const BoltMeasureOptions& options = {});
+                            double tail_offset_m, const BoltMeasureOptions& options = {},
+                            const BoltAxisPrior& prior = {});
 
 /// The pixel box (raw, both images) that measureBolt reads for this prediction, with
 /// `margin_px` around the shank's projected outline; clipped to the images.
@@ -168,11 +223,15 @@ void boltRegions(const models::StereoRig& rig, const Eigen::Isometry3d& T_left_t
 struct StereoBoltFeaturesOptions {
   BoltMeasureOptions measure;
   double tail_offset_m = 0.05;    ///< > 0.
-  double acquire_search_px = 14;  ///< The search of the first frame and after a loss.
-  double region_margin_px = 10;   ///< Regions of interest around the predicted bolt.
-  /// Good frames in a row that may take the tip's place along the axis from the
-  /// prediction (BoltMeasureOptions::end_from_prediction) after one that measured it, >= 0.
-  int max_predicted_end_frames = 25;
+  double acquire_search_px = 14;  ///< The search of the first frame and after lost ones.
+  /// Lost frames in a row after which the search is acquire_search_px wide again, >= 1.
+  int lost_frames_before_search = 3;
+  double region_margin_px = 10;  ///< Regions of interest around the predicted bolt.
+  /// Step 4b's prior sigma (rad, per axis, >= 0; 0: off): the believed kinematics' error of
+  /// the bolt's direction in the left camera, from the grasp (about 0.5 deg), the camera
+  /// mount (0.3 deg) and the arm (under 0.1 deg), as sim/perturbations/default.yaml states
+  /// them for the lw6 robot; set it from your robot's own figures.
+  double axis_prior_sigma_rad = 0.6 * M_PI / 180;
   std::string validate() const;
 };
 
@@ -181,10 +240,16 @@ struct StereoBoltFeaturesOptions {
 /// believed kinematics now (false with a reason when it cannot); the source keeps the
 /// correction C = T_measured T_predicted^-1 of its last good frame and predicts the next
 /// one as C * predict(): the arm's own motion is fed forward, the kinematic and mount
-/// error is what the images measured. A frame that fails measureBolt is kNoData with the
-/// reason in lastError(); after one the next search is acquire_search_px wide again. The
-/// camera's regions of interest follow the prediction (cameras without them give whole
-/// frames); stop() gives the camera its whole images back.
+/// error is what the images measured. predict()'s own axis, uncorrected, is step 4b's
+/// prior. Where neither image sees the shank's end, the tip's place along the axis is the
+/// prediction's (end_from_prediction): the last measured end's moved by the arm, or,
+/// before any was measured, the believed kinematics' (several px off along the axis in the
+/// default scene, the camera mount's rotation; along the axis it moves where MoveVF stops
+/// before the entry, not the alignment). A frame that fails measureBolt is kNoData with
+/// the reason in lastError(); after lost_frames_before_search of them in a row the search
+/// is acquire_search_px wide again. The camera's regions of interest follow the
+/// prediction (cameras without them give whole frames); stop() gives the camera its whole
+/// images back.
 class StereoBoltFeatures final : public ServoFeatureSource {
  public:
   using Predict = std::function<bool(Eigen::Isometry3d& T_left_tip, std::string& why)>;
@@ -198,6 +263,8 @@ class StereoBoltFeatures final : public ServoFeatureSource {
   models::DeviceStatus measure(BoltImagePoints& points) override;
   std::string sourceName() const override { return "images"; }
   std::string lastError() const override { return last_error_; }
+  /// measure.axis_floor_px: the across-axis bias bound of the edge fit.
+  double systematicError_px() const override { return options_.measure.axis_floor_px; }
   /// Whole images again (the regions of interest cleared).
   void stop();
   /// The last frame's full result, the frame and the prediction it was measured from (for
@@ -214,7 +281,7 @@ class StereoBoltFeatures final : public ServoFeatureSource {
   StereoBoltFeaturesOptions options_;
   Eigen::Isometry3d correction_ = Eigen::Isometry3d::Identity();
   bool acquired_ = false;
-  int frames_since_end_ = 0;  ///< Good frames since one that measured the shank's end.
+  int lost_in_row_ = 0;
   BoltMeasurement last_;
   models::StereoFrame last_frame_;
   Eigen::Isometry3d last_prediction_ = Eigen::Isometry3d::Identity();

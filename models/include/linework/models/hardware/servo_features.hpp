@@ -35,6 +35,11 @@ class ServoFeatureSource {
   /// Where the measurements come from, one word for reports ("images", "projected").
   virtual std::string sourceName() const = 0;
   virtual std::string lastError() const = 0;
+  /// The error per image coordinate (px, RMS) that averaging frames does not remove: the
+  /// measurement method's bias on a static scene (0: none known). MoveVF's settle phase
+  /// stops averaging once its standard error is small against it and adds it to the
+  /// covariance it reports.
+  virtual double systematicError_px() const { return 0.0; }
 };
 
 }  // namespace linework::models
