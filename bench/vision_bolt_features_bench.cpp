@@ -148,9 +148,11 @@ int main(int argc, char** argv) {
     fo.pixel_sigma_px = 0;
     fo.latency_frames = 0;
     sim::SimBoltFeatures truth(world, setup, fo);
-    const vision::StereoBoltFeatures::Predict predict = [&](Eigen::Isometry3d& T, std::string&) {
+    const vision::StereoBoltFeatures::Predict predict = [&](Eigen::Isometry3d& T, double& stamp_s,
+                                                            std::string&) {
       models::ArmState s;
       world.arm().read(s);
+      stamp_s = s.stamp_s;
       T = kin.fkWorld(q_platform, s.position, sc.robot.stereo->frame).inverse() *
           kin.fkWorld(q_platform, s.position, "bolt_tip");
       return true;
@@ -208,7 +210,8 @@ int main(int argc, char** argv) {
     }
     Eigen::Isometry3d T;
     std::string why;
-    predict(T, why);
+    double stamp_s = 0;
+    predict(T, stamp_s, why);
     vision::BoltAxisPrior prior;
     prior.axis_left = T.linear().col(2);
     prior.sigma_rad = so.axis_prior_sigma_rad;

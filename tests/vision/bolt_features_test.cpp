@@ -167,16 +167,18 @@ TEST(BoltFeatures, ShapeComesFromTheRobotsHeldObject) {
 
 namespace {
 
-/// A stereo camera that shows the synthetic bolt at `T_left_tip` (whole frames) and keeps
-/// the regions of interest it was given.
+/// A stereo camera that shows the synthetic bolt at `T_left_tip` (whole frames, stamped
+/// `stamp_s`) and keeps the regions of interest it was given.
 class SyntheticBoltCamera final : public lw::models::StereoCamera {
  public:
   Eigen::Isometry3d T_left_tip = boltPose();
+  double stamp_s = 0.0;
   lw::models::PixelRegion regions[2];
   const lw::models::StereoRig& rig() const override { return rig_; }
   lw::models::DeviceStatus grab(lw::models::StereoFrame& frame) override {
     frame = renderPair(T_left_tip, 0.0);
     frame.index = index_++;
+    frame.stamp_s = frame.left.stamp_s = frame.right.stamp_s = stamp_s;
     return lw::models::DeviceStatus::kOk;
   }
   lw::models::DeviceStatus setRegionsOfInterest(const lw::models::PixelRegion& left,
@@ -206,7 +208,8 @@ bool holds(const lw::models::PixelRegion& r, const Eigen::Vector2d& px) {
 // correction of the last frame and the arm's motion fed forward put the 2 px search on it.
 // Control: a source that has no correction (a fresh one searching 2 px) loses that frame.
 // A bolt gone from view is a lost frame with the reason, a prediction that fails is a
-// fault naming it, and stop() gives the camera its whole images back.
+// fault naming it, and stop() gives the camera its whole images back. A frame taken
+// before start() (a camera's latency: the arm was elsewhere) is lost with the reason.
 TEST(StereoBoltFeatures, FollowsTheBoltAndFeedsTheArmsMotionForward) {
   SyntheticBoltCamera camera;
   const lw::models::StereoRig rig = testRig();
@@ -216,7 +219,9 @@ TEST(StereoBoltFeatures, FollowsTheBoltAndFeedsTheArmsMotionForward) {
   const Eigen::Vector3d kinematic_error = 0.020 * across;
   Eigen::Vector3d arm_motion = Eigen::Vector3d::Zero();
   bool predict_fails = false;
-  const auto predict = [&](Eigen::Isometry3d& T, std::string& why) {
+  double now_s = 0.0;
+  const auto predict = [&](Eigen::Isometry3d& T, double& stamp_s, std::string& why) {
+    stamp_s = now_s;
     if (predict_fails) {
       why = "the arm's joints: read failed";
       return false;
@@ -267,6 +272,18 @@ TEST(StereoBoltFeatures, FollowsTheBoltAndFeedsTheArmsMotionForward) {
   source.stop();
   EXPECT_TRUE(camera.regions[0].empty());
   EXPECT_TRUE(camera.regions[1].empty());
+
+  predict_fails = false;
+  camera.T_left_tip.translation() = boltPose().translation() + arm_motion;
+  camera.stamp_s = 9.96;
+  now_s = 10.0;
+  ASSERT_EQ(source.start(), lw::models::DeviceStatus::kOk);
+  EXPECT_EQ(source.measure(points), lw::models::DeviceStatus::kNoData);
+  EXPECT_EQ(source.lastError(),
+            "bolt features: the frame was taken 40 ms before the measurement started (a camera "
+            "latency)");
+  camera.stamp_s = 10.0;
+  EXPECT_EQ(source.measure(points), lw::models::DeviceStatus::kOk) << source.lastError();
 }
 
 // Step 2b, the shank model, on the synthetic bolt (flat grey 170 on 90: the model's
@@ -462,6 +479,11 @@ TEST(BoltFeatures, KinematicPriorHoldsTheAxisWhereTheImagesAreWeak) {
   prior.sigma_rad = -1;
   bad = lw::vision::measureBolt(frame, rig, T_pred, kShape, 0.05, {}, prior);
   EXPECT_EQ(bad.status, BoltMeasureStatus::kInvalidInput);
+  prior.sigma_rad = 0.01;
+  prior.tip_sigma_m = -1;
+  bad = lw::vision::measureBolt(frame, rig, T_pred, kShape, 0.05, {}, prior);
+  EXPECT_EQ(bad.status, BoltMeasureStatus::kInvalidInput);
+  EXPECT_EQ(bad.message, "bolt: the tip prior needs a finite place and a finite tip_sigma_m >= 0");
   lw::vision::BoltMeasureOptions o;
   o.axis_floor_px = 0;
   EXPECT_EQ(o.validate(), "BoltMeasureOptions: axis_floor_px must be > 0");
@@ -470,6 +492,9 @@ TEST(BoltFeatures, KinematicPriorHoldsTheAxisWhereTheImagesAreWeak) {
   EXPECT_EQ(so.validate(),
             "StereoBoltFeaturesOptions: axis_prior_sigma_rad must be finite and >= 0");
   so.axis_prior_sigma_rad = 0.01;
+  so.tip_prior_sigma_m = NAN;
+  EXPECT_EQ(so.validate(), "StereoBoltFeaturesOptions: tip_prior_sigma_m must be finite and >= 0");
+  so.tip_prior_sigma_m = 0.03;
   so.lost_frames_before_search = 0;
   EXPECT_EQ(so.validate(), "StereoBoltFeaturesOptions: lost_frames_before_search must be >= 1");
 }

@@ -9,7 +9,7 @@ namespace linework::vision::detail {
 
 namespace {
 
-constexpr int kResiduals = 3 + 3 + 2;
+constexpr int kResiduals = 3 + 3 + 2 + 3;
 using Residuals = Eigen::Matrix<double, kResiduals, 1>;
 using Jacobian = Eigen::Matrix<double, kResiduals, 5>;
 
@@ -46,6 +46,10 @@ bool residuals(const AxisFitInput& in, const Eigen::Vector3d& T, const Eigen::Ve
   } else {
     r(6) = r(7) = 0;
   }
+  if (in.sigma_prior_tip_m > 0)
+    r.tail<3>() = (T - in.prior_tip_m) / in.sigma_prior_tip_m;
+  else
+    r.tail<3>().setZero();
   return true;
 }
 

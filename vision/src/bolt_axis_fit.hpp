@@ -20,6 +20,8 @@
 //     r_t = d_c . (pi_c(T) - t_c) / sigma_t,c     along, at the image's tip t_c (its end's,
 //                                                 or the prediction's where none was seen)
 //   the prior:  r_p = (e1 . u, e2 . u) / sigma_prior,  e1, e2 unit and normal to u_prior
+//               r_T = (T - T_prior) / sigma_tip   (3; where the images fix the axis' depth
+//               poorly: an image axis near the epipolar lines)
 //
 // by Gauss-Newton on a 5-parameter local update (dT, and u turned about two normals to
 // itself), with forward-difference Jacobians; a handful of iterations from step 4's axis.
@@ -53,6 +55,8 @@ struct AxisFitInput {
   Eigen::Vector3d axis = Eigen::Vector3d::UnitZ();        ///< Start; unit.
   Eigen::Vector3d prior_axis = Eigen::Vector3d::UnitZ();  ///< Unit.
   double sigma_prior_rad = 0;                             ///< >= 0; 0: no prior.
+  Eigen::Vector3d prior_tip_m = Eigen::Vector3d::Zero();
+  double sigma_prior_tip_m = 0;  ///< >= 0; 0: no tip prior.
 };
 
 struct AxisFit {

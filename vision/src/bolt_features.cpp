@@ -426,6 +426,8 @@ std::string StereoBoltFeaturesOptions::validate() const {
     return "StereoBoltFeaturesOptions: lost_frames_before_search must be >= 1";
   if (!(axis_prior_sigma_rad >= 0) || !std::isfinite(axis_prior_sigma_rad))
     return "StereoBoltFeaturesOptions: axis_prior_sigma_rad must be finite and >= 0";
+  if (!(tip_prior_sigma_m >= 0) || !std::isfinite(tip_prior_sigma_m))
+    return "StereoBoltFeaturesOptions: tip_prior_sigma_m must be finite and >= 0";
   return {};
 }
 
@@ -500,6 +502,10 @@ BoltMeasurement measureBolt(const models::StereoFrame& frame, const models::Ster
       !(std::abs(prior.axis_left.norm() - 1) < 1e-6))
     return failed(BoltMeasureStatus::kInvalidInput,
                   "bolt: the axis prior needs a unit axis and a finite sigma_rad >= 0");
+  if (!(prior.tip_sigma_m >= 0) || !std::isfinite(prior.tip_sigma_m) ||
+      !prior.tip_left_m.allFinite())
+    return failed(BoltMeasureStatus::kInvalidInput,
+                  "bolt: the tip prior needs a finite place and a finite tip_sigma_m >= 0");
   if (!(tail_offset_m > 0))
     return failed(BoltMeasureStatus::kInvalidInput, "bolt: tail_offset_m must be > 0");
   const models::PinholeCamera* cams[2] = {&rig.left, &rig.right};
@@ -625,6 +631,13 @@ BoltMeasurement measureBolt(const models::StereoFrame& frame, const models::Ster
     in.axis = u;
     in.prior_axis = prior.axis_left;
     in.sigma_prior_rad = prior.sigma_rad;
+    in.prior_tip_m = prior.tip_left_m;
+    in.sigma_prior_tip_m = prior.tip_sigma_m;
+    // Far from the tip prior (an axis whose depth the images hardly fix): start there.
+    if (prior.tip_sigma_m > 0 && (tip - prior.tip_left_m).norm() > 5 * prior.tip_sigma_m) {
+      in.tip_m = prior.tip_left_m;
+      in.axis = prior.axis_left;
+    }
     detail::AxisFit af;
     if (!detail::fitAxis(in, af))
       return failed(BoltMeasureStatus::kImplausible,
@@ -709,7 +722,7 @@ models::DeviceStatus StereoBoltFeatures::start() {
   last_ = {};
   Eigen::Isometry3d T;
   std::string why;
-  if (!predict_(T, why)) {
+  if (!predict_(T, start_stamp_s_, why)) {
     last_error_ = "bolt features: no prediction of the bolt: " + why;
     return models::DeviceStatus::kFault;
   }
@@ -725,10 +738,19 @@ models::DeviceStatus StereoBoltFeatures::measure(BoltImagePoints& points) {
     return st == models::DeviceStatus::kNoData ? st : models::DeviceStatus::kFault;
   }
   Eigen::Isometry3d T_kin;
+  double now_s = 0;
   std::string why;
-  if (!predict_(T_kin, why)) {
+  if (!predict_(T_kin, now_s, why)) {
     last_error_ = "bolt features: no prediction of the bolt: " + why;
     return models::DeviceStatus::kFault;
+  }
+  if (frame.stamp_s < start_stamp_s_) {  // taken before the stream: the arm was elsewhere
+    last_ = failed(BoltMeasureStatus::kNotFound,
+                   "bolt features: the frame was taken " +
+                       num(1e3 * (start_stamp_s_ - frame.stamp_s), 0) +
+                       " ms before the measurement started (a camera latency)");
+    last_error_ = last_.message;
+    return models::DeviceStatus::kNoData;
   }
   const Eigen::Isometry3d T_pred = correction_ * T_kin;
   last_prediction_ = T_pred;
@@ -741,6 +763,8 @@ models::DeviceStatus StereoBoltFeatures::measure(BoltImagePoints& points) {
   BoltAxisPrior prior;
   prior.axis_left = T_kin.linear().col(2).normalized();
   prior.sigma_rad = options_.axis_prior_sigma_rad;
+  prior.tip_left_m = T_kin.translation();
+  prior.tip_sigma_m = prior.sigma_rad > 0 ? options_.tip_prior_sigma_m : 0.0;
   last_ = measureBolt(frame, rig_, T_pred, shape_, options_.tail_offset_m, o, prior);
   if (!last_.ok()) {
     last_error_ = last_.message;

@@ -253,7 +253,7 @@ class ArmControllerAgent final : public HostedAgent {
       models::Arm* arm = hw_.arm;
       const std::string tip = tip_;
       auto predict = [kin, q_platform, camera, arm, tip](Eigen::Isometry3d& T_left_tip,
-                                                         std::string& reason) {
+                                                         double& stamp_s, std::string& reason) {
         models::ArmState s;
         if (arm->read(s) != models::DeviceStatus::kOk) {
           reason = "the arm's joints: " + arm->lastError();
@@ -261,6 +261,7 @@ class ArmControllerAgent final : public HostedAgent {
         }
         T_left_tip = kin->fkWorld(q_platform, s.position, camera).inverse() *
                      kin->fkWorld(q_platform, s.position, tip);
+        stamp_s = s.stamp_s;
         return true;
       };
       return &images.emplace(*hw_.stereo, *env_.rig, shape, std::move(predict));

@@ -165,6 +165,11 @@ struct BoltMeasureOptions {
 struct BoltAxisPrior {
   Eigen::Vector3d axis_left = Eigen::Vector3d::UnitZ();  ///< Unit, believed left camera frame.
   double sigma_rad = 0.0;  ///< Per axis across the direction, >= 0; 0: no prior (step 4's axis).
+  /// The tip's place, believed left camera frame, and its sigma per axis (m, >= 0; 0: no
+  /// tip prior): it holds the axis' depth where the images fix it poorly (an image axis
+  /// near the epipolar lines), and is weak against them elsewhere.
+  Eigen::Vector3d tip_left_m = Eigen::Vector3d::Zero();
+  double tip_sigma_m = 0.0;
 };
 
 enum class BoltMeasureStatus { kOk, kNotFound, kImplausible, kDegenerate, kInvalidInput };
@@ -232,6 +237,13 @@ struct StereoBoltFeaturesOptions {
   /// mount (0.3 deg) and the arm (under 0.1 deg), as sim/perturbations/default.yaml states
   /// them for the lw6 robot; set it from your robot's own figures.
   double axis_prior_sigma_rad = 0.6 * M_PI / 180;
+  /// Step 4b's tip prior sigma (m, per axis, >= 0; 0: off): a weak bound on the tip's place
+  /// in the left camera, three times the believed kinematics' error (the camera mount's
+  /// 0.3 deg is 8 mm at 1.5 m; with its 2 mm and the arm's and the grasp's 1 mm each, about
+  /// 9 mm per axis in the default perturbation spec). Against the images' ~2 mm of depth
+  /// per frame it moves a well measured tip by under 1 % of the kinematic error; it holds
+  /// one whose depth the images do not fix.
+  double tip_prior_sigma_m = 0.03;
   std::string validate() const;
 };
 
@@ -252,7 +264,11 @@ struct StereoBoltFeaturesOptions {
 /// images back.
 class StereoBoltFeatures final : public ServoFeatureSource {
  public:
-  using Predict = std::function<bool(Eigen::Isometry3d& T_left_tip, std::string& why)>;
+  /// The bolt's pose now from the believed kinematics, and now's stamp on the camera's
+  /// clock (frames taken before start()'s are not measured: the arm may have been
+  /// elsewhere); false with `why` when it cannot.
+  using Predict =
+      std::function<bool(Eigen::Isometry3d& T_left_tip, double& stamp_s, std::string& why)>;
   /// Throws std::invalid_argument for invalid options. `camera` must outlive this.
   StereoBoltFeatures(models::StereoCamera& camera, models::StereoRig rig, BoltShape shape,
                      Predict predict, const StereoBoltFeaturesOptions& options = {});
@@ -282,6 +298,7 @@ class StereoBoltFeatures final : public ServoFeatureSource {
   Eigen::Isometry3d correction_ = Eigen::Isometry3d::Identity();
   bool acquired_ = false;
   int lost_in_row_ = 0;
+  double start_stamp_s_ = 0.0;
   BoltMeasurement last_;
   models::StereoFrame last_frame_;
   Eigen::Isometry3d last_prediction_ = Eigen::Isometry3d::Identity();
