@@ -483,6 +483,54 @@ std::string tipAlongAxis(const bool seen[2], const double t_c[2], double t_pred,
   return "";
 }
 
+/// Step 4b's input: each image's fitted line with its standard errors and the floor, the
+/// tip's place along it with the sigma of what step 4 used (file comment), the start and
+/// the prior.
+detail::AxisFitInput axisFitInput(const BoltMeasurement& m,
+                                  const models::PinholeCamera* const cams[2],
+                                  const Eigen::Isometry3d& T_right_left, const bool seen[2],
+                                  const double t_c[2], double t_tip, double px_per_m,
+                                  const Eigen::Vector3d& tip, const Eigen::Vector3d& u,
+                                  const BoltMeasureOptions& o, const BoltAxisPrior& prior) {
+  detail::AxisFitInput in;
+  const Eigen::Isometry3d T_cam_left[2] = {Eigen::Isometry3d::Identity(), T_right_left};
+  for (int c = 0; c < 2; ++c) {
+    const BoltImageFit& f = m.fit[c];
+    detail::AxisLine& l = in.line[c];
+    l.camera = cams[c];
+    l.T_cam_left = T_cam_left[c];
+    l.point_px = f.tip_px;
+    l.dir = f.axis_dir;
+    l.centroid_back_px = f.centroid_back_px;
+    // The floor at both ends of the fitted shank (independent): sigma^2 / 2 at the
+    // centroid, 2 sigma^2 / L^2 on the angle.
+    const double floor2 = o.axis_floor_px * o.axis_floor_px;
+    const double L = std::max(1.0, f.fitted_length_px);
+    l.sigma_across_px = std::sqrt(f.axis_sigma_px * f.axis_sigma_px + 0.5 * floor2);
+    l.sigma_angle_rad =
+        std::sqrt(f.axis_angle_sigma_rad * f.axis_angle_sigma_rad + 2 * floor2 / (L * L));
+    // The tip's place along the line: an end step 4 used, half a px; the prediction's
+    // when neither image's end was used, a px; an end not seen or not used while the
+    // other image's is, hardly constraining.
+    const bool used = seen[c] && std::abs(t_c[c] - t_tip) * px_per_m <= o.max_tip_disagreement_px;
+    l.sigma_along_px = used              ? kEndSigmaPx
+                       : m.end_predicted ? kPredictedEndSigmaPx
+                                         : kUnusedEndSigmaPx;
+  }
+  in.tip_m = tip;
+  in.axis = u;
+  in.prior_axis = prior.axis_left;
+  in.sigma_prior_rad = prior.sigma_rad;
+  in.prior_tip_m = prior.tip_left_m;
+  in.sigma_prior_tip_m = prior.tip_sigma_m;
+  // Far from the tip prior (an axis whose depth the images hardly fix): start there.
+  if (prior.tip_sigma_m > 0 && (tip - prior.tip_left_m).norm() > 5 * prior.tip_sigma_m) {
+    in.tip_m = prior.tip_left_m;
+    in.axis = prior.axis_left;
+  }
+  return in;
+}
+
 BoltMeasurement failed(BoltMeasureStatus status, std::string message) {
   BoltMeasurement m;
   m.status = status;
@@ -602,42 +650,8 @@ BoltMeasurement measureBolt(const models::StereoFrame& frame, const models::Ster
     return failed(BoltMeasureStatus::kImplausible, why);
   Eigen::Vector3d tip = x0 + t_tip * u;
   if (prior.sigma_rad > 0) {  // step 4b
-    detail::AxisFitInput in;
-    const Eigen::Isometry3d T_cam_left[2] = {Eigen::Isometry3d::Identity(), rig.T_right_left()};
-    for (int c = 0; c < 2; ++c) {
-      const BoltImageFit& f = m.fit[c];
-      detail::AxisLine& l = in.line[c];
-      l.camera = cams[c];
-      l.T_cam_left = T_cam_left[c];
-      l.point_px = f.tip_px;
-      l.dir = f.axis_dir;
-      l.centroid_back_px = f.centroid_back_px;
-      // The floor at both ends of the fitted shank (independent): sigma^2 / 2 at the
-      // centroid, 2 sigma^2 / L^2 on the angle.
-      const double floor2 = o.axis_floor_px * o.axis_floor_px;
-      const double L = std::max(1.0, f.fitted_length_px);
-      l.sigma_across_px = std::sqrt(f.axis_sigma_px * f.axis_sigma_px + 0.5 * floor2);
-      l.sigma_angle_rad =
-          std::sqrt(f.axis_angle_sigma_rad * f.axis_angle_sigma_rad + 2 * floor2 / (L * L));
-      // The tip's place along the line: an end step 4 used, half a px; the prediction's
-      // when neither image's end was used, a px; an end not seen or not used while the
-      // other image's is, hardly constraining.
-      const bool used = seen[c] && std::abs(t_c[c] - t_tip) * px_per_m <= o.max_tip_disagreement_px;
-      l.sigma_along_px = used              ? kEndSigmaPx
-                         : m.end_predicted ? kPredictedEndSigmaPx
-                                           : kUnusedEndSigmaPx;
-    }
-    in.tip_m = tip;
-    in.axis = u;
-    in.prior_axis = prior.axis_left;
-    in.sigma_prior_rad = prior.sigma_rad;
-    in.prior_tip_m = prior.tip_left_m;
-    in.sigma_prior_tip_m = prior.tip_sigma_m;
-    // Far from the tip prior (an axis whose depth the images hardly fix): start there.
-    if (prior.tip_sigma_m > 0 && (tip - prior.tip_left_m).norm() > 5 * prior.tip_sigma_m) {
-      in.tip_m = prior.tip_left_m;
-      in.axis = prior.axis_left;
-    }
+    const detail::AxisFitInput in =
+        axisFitInput(m, cams, rig.T_right_left(), seen, t_c, t_tip, px_per_m, tip, u, o, prior);
     detail::AxisFit af;
     if (!detail::fitAxis(in, af))
       return failed(BoltMeasureStatus::kImplausible,

@@ -120,8 +120,11 @@ struct BoltMeasureOptions {
   /// min_contrast; the gradient's noise (1 grey level of image noise) is about 0.35 per px
   /// and averages over the sections to under 0.1.
   double min_search_score = 2.0;
-  int min_edge_points = 6;       ///< Per side, >= 3.
-  double max_edge_rms_px = 0.6;  ///< Line fit residual, > 0.
+  int min_edge_points = 6;  ///< Per side, >= 3.
+  /// Line fit residual, px, > 0: the edge lines on the rendered bolt measured 0.08-0.55 px
+  /// (the bench's and the servo's frames, default scene); a wrong edge is refused by
+  /// the width and the weak-edge checks, not by this.
+  double max_edge_rms_px = 0.6;
   double width_tolerance = 0.3;  ///< Relative, in (0, 1).
   /// Where one silhouette edge has too few points or too high a residual (a lit limb in
   /// front of a background of its own grey), the axis from the other edge moved in by the
