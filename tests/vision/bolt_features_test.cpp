@@ -87,6 +87,19 @@ lw::models::StereoFrame renderPair(const Eigen::Isometry3d& T_left_tip, double n
   return f;
 }
 
+/// The bolt's true image axis in one camera: the projected tip, the unit direction from a
+/// point 20 mm behind it to the tip, and its normal.
+struct ImageAxis {
+  Eigen::Vector2d tip, d, n;
+};
+ImageAxis trueImageAxis(const lw::models::PinholeCamera& cam, const Eigen::Isometry3d& T_cam_tip) {
+  ImageAxis a;
+  a.tip = *cam.project(T_cam_tip.translation());
+  a.d = (a.tip - *cam.project(T_cam_tip * Eigen::Vector3d(0, 0, -0.02))).normalized();
+  a.n = Eigen::Vector2d(-a.d.y(), a.d.x());
+  return a;
+}
+
 }  // namespace
 
 // The measured points against the true projection, from a prediction 3 mm and 1 deg off.
@@ -306,10 +319,7 @@ TEST(BoltFeatures, ShankModelPutsTheAxisOnTheSyntheticBolt) {
   const Eigen::Isometry3d T_cam[2] = {T_true, rig.T_right_left() * T_true};
   const lw::models::PinholeCamera* cams[2] = {&rig.left, &rig.right};
   for (int c = 0; c < 2; ++c) {
-    const Eigen::Vector2d tip = *cams[c]->project(T_cam[c].translation());
-    const Eigen::Vector2d back = *cams[c]->project(T_cam[c] * Eigen::Vector3d(0, 0, -0.02));
-    const Eigen::Vector2d d = (tip - back).normalized();
-    const Eigen::Vector2d n(-d.y(), d.x());
+    const auto [tip, d, n] = trueImageAxis(*cams[c], T_cam[c]);
     const lw::vision::BoltImageFit& f = m.fit[c];
     EXPECT_GT(f.model_sections, 3) << "camera " << c;
     for (double s : {0.0, 10.0}) {
@@ -338,10 +348,10 @@ TEST(BoltFeatures, EndWithoutContrastTakesThePredictionsPlaceAlongTheAxis) {
   const Eigen::Isometry3d T_cam[2] = {T_true, rig.T_right_left() * T_true};
   const lw::models::PinholeCamera* cams[2] = {&rig.left, &rig.right};
   lw::models::Image* images[2] = {&frame.left, &frame.right};
-  Eigen::Vector2d true_tip[2], d[2];
+  Eigen::Vector2d true_tip[2], d[2], n[2];
   for (int c = 0; c < 2; ++c) {
-    true_tip[c] = *cams[c]->project(T_cam[c].translation());
-    d[c] = (true_tip[c] - *cams[c]->project(T_cam[c] * Eigen::Vector3d(0, 0, -0.02))).normalized();
+    const ImageAxis a = trueImageAxis(*cams[c], T_cam[c]);
+    true_tip[c] = a.tip, d[c] = a.d, n[c] = a.n;
     lw::models::Image& im = *images[c];
     for (int v = 0; v < im.height; ++v)
       for (int u = 0; u < im.width; ++u)
@@ -363,8 +373,7 @@ TEST(BoltFeatures, EndWithoutContrastTakesThePredictionsPlaceAlongTheAxis) {
   EXPECT_TRUE(m.end_predicted);
   for (int c = 0; c < 2; ++c) {
     const Eigen::Vector2d e = m.points.tip_px[c] - true_tip[c];
-    const Eigen::Vector2d n(-d[c].y(), d[c].x());
-    EXPECT_LT(std::abs(e.dot(n)), 0.15) << "camera " << c;
+    EXPECT_LT(std::abs(e.dot(n[c])), 0.15) << "camera " << c;
     EXPECT_GT(e.dot(d[c]), 0.0) << "camera " << c;  // ahead, as the prediction
     EXPECT_LT(e.dot(d[c]), 0.002 * 554.0 / 1.5 + 0.15) << "camera " << c;
   }
@@ -386,10 +395,7 @@ TEST(BoltFeatures, DisagreeingEndsKeepTheOneNearThePrediction) {
   const lw::models::StereoRig rig = testRig();
   const Eigen::Isometry3d T_true = boltPose();
   lw::models::StereoFrame frame = renderPair(T_true, 0.0);
-  const Eigen::Vector2d tip = *rig.left.project(T_true.translation());
-  const Eigen::Vector2d d =
-      (tip - *rig.left.project(T_true * Eigen::Vector3d(0, 0, -0.02))).normalized();
-  const Eigen::Vector2d n(-d.y(), d.x());
+  const auto [tip, d, n] = trueImageAxis(rig.left, T_true);
   for (int v = 0; v < frame.left.height; ++v)
     for (int u = 0; u < frame.left.width; ++u) {
       const Eigen::Vector2d q = Eigen::Vector2d(u, v) - tip;
@@ -510,10 +516,7 @@ TEST(BoltFeatures, KinematicPriorHoldsTheAxisWhereTheImagesAreWeak) {
 TEST(BoltFeatures, ALimbWithoutContrastLeavesTheOtherEdge) {
   const lw::models::StereoRig rig = testRig();
   const Eigen::Isometry3d T_true = boltPose();
-  const Eigen::Vector2d tip = *rig.left.project(T_true.translation());
-  const Eigen::Vector2d d =
-      (tip - *rig.left.project(T_true * Eigen::Vector3d(0, 0, -0.02))).normalized();
-  const Eigen::Vector2d n(-d.y(), d.x());
+  const auto [tip, d, n] = trueImageAxis(rig.left, T_true);
   const auto paint = [&](double grey) {
     lw::models::StereoFrame frame = renderPair(T_true, 0.0);
     lw::models::Image& im = frame.left;

@@ -66,7 +66,7 @@ void moved(const Eigen::Vector3d& T, const Eigen::Vector3d& u, const Eigen::Matr
 
 bool fitAxis(const AxisFitInput& in, AxisFit& fit) {
   constexpr int kIterations = 8;
-  constexpr double kStep[5] = {1e-6, 1e-6, 1e-6, 1e-6, 1e-6};  // m and rad
+  constexpr double kStep = 1e-6;  // forward difference, m and rad alike
   Eigen::Vector3d p1, p2;
   normals(in.prior_axis, p1, p2);
   Eigen::Vector3d T = in.tip_m, u = in.axis.normalized();
@@ -76,12 +76,12 @@ bool fitAxis(const AxisFitInput& in, AxisFit& fit) {
     if (!residuals(in, T, u, p1, p2, r)) return false;
     for (int k = 0; k < 5; ++k) {
       Eigen::Matrix<double, 5, 1> x = Eigen::Matrix<double, 5, 1>::Zero();
-      x(k) = kStep[k];
+      x(k) = kStep;
       Eigen::Vector3d Tk, uk;
       moved(T, u, x, Tk, uk);
       Residuals rk;
       if (!residuals(in, Tk, uk, p1, p2, rk)) return false;
-      J.col(k) = (rk - r) / kStep[k];
+      J.col(k) = (rk - r) / kStep;
     }
     const Eigen::Matrix<double, 5, 5> H = J.transpose() * J;
     Eigen::LDLT<Eigen::Matrix<double, 5, 5>> ldlt(H);
