@@ -33,7 +33,8 @@ find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 find_package(yaml-cpp REQUIRED)
 find_package(orocos_kdl REQUIRED)
 find_package(assimp REQUIRED)
-find_package(OpenCV 4 REQUIRED COMPONENTS core calib3d imgproc imgcodecs features2d highgui video aruco)
+find_package(OpenCV 4 REQUIRED COMPONENTS core calib3d imgproc imgcodecs features2d highgui video aruco
+             videoio)
 find_package(CLI11 REQUIRED)
 if(LINEWORK_WITH_SIM)
   find_package(mujoco 2.2 REQUIRED)
@@ -69,7 +70,32 @@ foreach(component common kdtree search registration features filters sample_cons
   target_link_libraries(linework_pcl INTERFACE ${LINEWORK_PCL_${component}})
 endforeach()
 find_package(cppzmq REQUIRED)
+# cameras/: GenICam cameras (GigE Vision, USB3 Vision) through Aravis; no CMake package.
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(ARAVIS REQUIRED IMPORTED_TARGET aravis-0.8)
 find_package(spdlog REQUIRED)
+# ROS 1 bags (datasets/: rosbag import and export) through Debian's rosbag_storage, without
+# catkin or roscore. Not find_package(rosbag_storage): its config pulls in pluginlib's ament
+# CMake, which needs Python's ament_package. Linked: rosbag_storage, roscpp_serialization,
+# rostime, cpp_common, console_bridge (the smallest set that links; librosbag itself needs
+# roscpp). rosbag/bag.h includes the (ROS 2) pluginlib and class_loader headers, so their
+# folders are on the include path; nothing of them is linked. The ROS 1 message headers
+# are not valid C++20: the sources that include them are compiled as C++17.
+find_path(LINEWORK_ROSBAG_INCLUDE_DIR rosbag/bag.h REQUIRED)
+find_path(LINEWORK_ROS_MSGS_INCLUDE_DIR sensor_msgs/CameraInfo.h REQUIRED)
+add_library(linework_rosbag INTERFACE IMPORTED)
+target_include_directories(linework_rosbag SYSTEM INTERFACE ${LINEWORK_ROSBAG_INCLUDE_DIR}
+                                                             ${LINEWORK_ROS_MSGS_INCLUDE_DIR})
+foreach(header pluginlib/class_loader.hpp class_loader/class_loader.hpp rcpputils/shared_library.hpp
+               rcutils/shared_library.h ament_index_cpp/get_package_prefix.hpp)
+  string(REGEX REPLACE "/.*" "" dir "${header}")
+  find_path(LINEWORK_ROS_${dir}_INCLUDE_DIR ${header} PATH_SUFFIXES ${dir} REQUIRED)
+  target_include_directories(linework_rosbag SYSTEM INTERFACE ${LINEWORK_ROS_${dir}_INCLUDE_DIR})
+endforeach()
+foreach(library rosbag_storage roscpp_serialization rostime cpp_common console_bridge)
+  find_library(LINEWORK_ROS_${library}_LIBRARY ${library} REQUIRED)
+  target_link_libraries(linework_rosbag INTERFACE ${LINEWORK_ROS_${library}_LIBRARY})
+endforeach()
 
 if(LINEWORK_BUILD_TESTS)
   enable_testing()
@@ -81,6 +107,7 @@ add_subdirectory(models)
 add_subdirectory(calibration)
 add_subdirectory(vision)
 add_subdirectory(datasets)
+add_subdirectory(cameras)
 if(LINEWORK_WITH_SIM)
   add_subdirectory(sim)
 endif()

@@ -7,6 +7,8 @@ linework_add_module(calibration
     # targets, mono and stereo calibration, report
     src/targets.cpp
     src/stereo_calibration.cpp
+    src/grid_symmetry.cpp
+    src/circle_centre_bias.cpp
     src/calibration_report.cpp
     # rectification, hand-eye, export/import
     src/rectification.cpp

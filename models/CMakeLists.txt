@@ -10,6 +10,7 @@ linework_add_module(models
     src/kinematics.cpp
     src/environment.cpp
     src/mesh_io.cpp
+    src/cao_reader.cpp
     src/db.cpp
     src/hardware.cpp
     src/number_text.cpp

@@ -21,9 +21,14 @@ packages=(
   libqhull-dev  # mujocoConfig.cmake names /usr/include/libqhull_r
   # agents/: ZeroMQ bus
   cppzmq-dev
+  # cameras/: GenICam cameras through Aravis; aravis-tools has arv-fake-gv-camera-0.8, the
+  # simulated GigE Vision camera the camera tests run
+  libaravis-dev aravis-tools
   # apps/, logging, report plots
   libcli11-dev libspdlog-dev libfmt-dev nlohmann-json3-dev gnuplot-nox
   graphviz  # docs/: scripts/make-architecture.sh renders docs/architecture.dot
+  # datasets/: ROS 1 bag import and export (rosbag_storage and the message headers)
+  librosbag-dev libsensor-msgs-dev libgeometry-msgs-dev
 )
 
 if [ "$(id -u)" -eq 0 ]; then

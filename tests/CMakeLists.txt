@@ -53,10 +53,14 @@ linework_add_test(vision_bolt_features_test SOURCES vision/bolt_features_test.cp
 linework_add_test(vision_find_test SOURCES vision/find_test.cpp
                   DEPS linework::vision linework::sim LABELS vision)
 linework_add_test(apps_find_cli_test SOURCES apps/find_cli_test.cpp LABELS apps RUNS_CLI)
+linework_add_test(apps_apriltag_cli_test SOURCES apps/apriltag_cli_test.cpp
+                  DEPS linework::sim linework::vision LABELS apps RUNS_CLI)
 linework_add_test(vision_tracker_test SOURCES vision/tracker_test.cpp
                   DEPS linework::vision linework::sim linework::datasets LABELS vision)
 linework_add_test(vision_apriltag_test SOURCES vision/apriltag_test.cpp
                   DEPS linework::vision linework::sim LABELS vision)
+linework_add_test(vision_clicked_pose_test SOURCES vision/clicked_pose_test.cpp DEPS linework::vision
+                  LABELS vision)
 linework_add_test(tasks_sheet_test SOURCES tasks/sheet_test.cpp
                   DEPS linework::tasks LABELS tasks)
 linework_add_test(tasks_registry_test SOURCES tasks/registry_test.cpp
@@ -99,6 +103,14 @@ linework_add_test(datasets_evaluation_test SOURCES datasets/evaluation_test.cpp
 linework_add_test(datasets_import_test SOURCES datasets/import_test.cpp
                   DEPS linework::datasets linework::calibration opencv_core opencv_imgcodecs
                   LABELS datasets)
+linework_add_test(datasets_rosbag_test SOURCES datasets/rosbag_test.cpp datasets/rosbag_test_bags.cpp
+                  DEPS linework::datasets linework::calibration opencv_core opencv_imgcodecs
+                       linework_rosbag
+                  LABELS datasets)
+# The test's bag writer includes the ROS 1 message headers, which are not valid C++20.
+set_source_files_properties(datasets/rosbag_test_bags.cpp PROPERTIES COMPILE_OPTIONS "-std=c++17")
+linework_add_test(apps_rosbag_cli_test SOURCES apps/rosbag_cli_test.cpp
+                  DEPS linework::datasets nlohmann_json::nlohmann_json LABELS apps datasets RUNS_CLI)
 linework_add_test(datasets_replay_hardware_test SOURCES datasets/replay_hardware_test.cpp
                   DEPS linework::datasets LABELS datasets)
 linework_add_test(apps_datasets_cli_test SOURCES apps/datasets_cli_test.cpp
@@ -125,3 +137,25 @@ linework_add_test(vision_pose_refinement_test SOURCES vision/pose_refinement_tes
 # (degeneracy kept at the prior, refusals), on synthetic clouds and the rendered scene.
 linework_add_test(vision_cloud_registration_test SOURCES vision/cloud_registration_test.cpp
                   DEPS linework::vision linework::sim LABELS vision)
+
+# Cameras: the camera config, stamp pairing, Aravis's simulated cameras (in-process Fake
+# interface), the V4L2 error path, and `linework capture` (Fake pair; a GigE Vision fake
+# camera killed mid-stream).
+linework_add_test(cameras_camera_config_test SOURCES cameras/camera_config_test.cpp
+                  DEPS linework::cameras linework::models LABELS cameras)
+linework_add_test(cameras_stamp_pairer_test SOURCES cameras/stamp_pairer_test.cpp
+                  DEPS linework::cameras LABELS cameras)
+linework_add_test(cameras_aravis_stereo_camera_test SOURCES cameras/aravis_stereo_camera_test.cpp
+                  DEPS linework::cameras LABELS cameras)
+linework_add_test(cameras_opencv_stereo_camera_test SOURCES cameras/opencv_stereo_camera_test.cpp
+                  DEPS linework::cameras LABELS cameras)
+linework_add_test(apps_capture_cli_test SOURCES apps/capture_cli_test.cpp
+                  DEPS linework::datasets LABELS apps cameras RUNS_CLI)
+# The view selection rule of `linework capture --target` (apps/src/view_selection.cpp).
+linework_add_test(apps_view_selection_test
+                  SOURCES apps/view_selection_test.cpp ${PROJECT_SOURCE_DIR}/apps/src/view_selection.cpp
+                  DEPS linework::calibration linework::models LABELS apps)
+target_include_directories(apps_view_selection_test PRIVATE ${PROJECT_SOURCE_DIR}/apps/src)
+# `linework track --cameras` on the Fake pair (frames read, every one lost).
+linework_add_test(apps_track_cameras_cli_test SOURCES apps/track_cameras_cli_test.cpp
+                  LABELS apps cameras RUNS_CLI)

@@ -18,6 +18,7 @@ linework_add_module(vision
     # model registered to the stereo point cloud (tracker initialisation)
     src/cloud_registration.cpp
     src/apriltag.cpp
+    src/clicked_pose.cpp
     src/overlay.cpp
   PUBLIC_DEPS linework::models linework::calibration
   PRIVATE_DEPS opencv_core opencv_calib3d opencv_imgproc opencv_imgcodecs ${VISP_LIBRARIES}

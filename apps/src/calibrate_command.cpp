@@ -3,7 +3,6 @@
 // file, report.json and PNG plots. Bad input (no file, unreadable image, board never
 // found, unequal counts, image size changing) throws std::invalid_argument before anything
 // is written; main() turns it into exit status 2.
-#include <glob.h>
 #include <unistd.h>
 
 #include <CLI/CLI.hpp>
@@ -23,6 +22,7 @@
 #include <linework/calibration/stereo_calibration.hpp>
 #include <linework/calibration/targets.hpp>
 
+#include "cli_inputs.hpp"
 #include "command_set.hpp"
 
 namespace linework::apps {
@@ -43,41 +43,6 @@ struct CalibrateArgs {
   int folds = 5;
   bool quiet = false;
 };
-
-std::vector<std::string> expand(const std::string& pattern, const std::string& option) {
-  if (pattern.empty()) throw std::invalid_argument(option + ": empty pattern");
-  glob_t g{};
-  const int rc = ::glob(pattern.c_str(), 0, nullptr, &g);
-  std::vector<std::string> files;
-  if (rc == 0) {
-    for (size_t i = 0; i < g.gl_pathc; ++i) files.emplace_back(g.gl_pathv[i]);
-  }
-  globfree(&g);
-  files.erase(std::remove_if(files.begin(), files.end(),
-                             [](const std::string& f) {
-                               std::error_code ec;
-                               return fs::is_directory(f, ec);
-                             }),
-              files.end());
-  if (files.empty())
-    throw std::invalid_argument(option + " '" + pattern +
-                                "' matches no file (quote the pattern so that the shell does "
-                                "not expand it)");
-  std::sort(files.begin(), files.end());
-  return files;
-}
-
-void checkOutputPath(const std::string& path, const std::string& option) {
-  if (path.empty()) return;
-  const fs::path parent = fs::absolute(path).parent_path();
-  std::error_code ec;
-  if (!fs::is_directory(parent, ec))
-    throw std::invalid_argument(option + " '" + path + "': folder '" + parent.string() +
-                                "' does not exist");
-  if (::access(parent.c_str(), W_OK) != 0)
-    throw std::invalid_argument(option + " '" + path + "': folder '" + parent.string() +
-                                "' is not writable");
-}
 
 /// A progress bar on stderr when it is a terminal; silent otherwise.
 class Progress {
@@ -168,8 +133,8 @@ int runStereo(const CalibrateArgs& a) {
   const lc::CalibrationOptions opt = options(a);
   checkOutputPath(a.out, "--out");
   checkOutputPath(a.report, "--report");
-  const auto left = expand(a.left_glob, "--left");
-  const auto right = expand(a.right_glob, "--right");
+  const auto left = expandGlob(a.left_glob, "--left");
+  const auto right = expandGlob(a.right_glob, "--right");
   if (left.size() != right.size())
     throw std::invalid_argument("--left matches " + std::to_string(left.size()) +
                                 " files but --right matches " + std::to_string(right.size()) +
@@ -258,7 +223,7 @@ int runMono(const CalibrateArgs& a) {
   const lc::CalibrationOptions opt = options(a);
   checkOutputPath(a.out, "--out");
   checkOutputPath(a.report, "--report");
-  const auto files = expand(a.images_glob, "--images");
+  const auto files = expandGlob(a.images_glob, "--images");
   lc::DetectionCache cache(a.cache);
   lc::DetectOptions det;
   det.sector_based = a.sector;
@@ -305,7 +270,8 @@ void addCommon(CLI::App* cmd, CalibrateArgs& a) {
   cmd->add_option("--board", a.board,
                   "Target: chessboard:COLSxROWS:SQUARE_M (inner corners, metres), "
                   "aprilgrid:COLSxROWS:TAG_M:SPACING (tags; spacing = gap / tag), "
-                  "charuco:COLSxROWS:SQUARE_M:MARKER_M[:DICT]")
+                  "charuco:COLSxROWS:SQUARE_M:MARKER_M[:DICT], "
+                  "circles:COLSxROWS:SPACING_M:DIAMETER_M[:asymmetric] (OpenCV circle grids)")
       ->required();
   cmd->add_option("--out", a.out, "Calibration file to write (OpenCV FileStorage YAML)")
       ->required();

@@ -50,5 +50,9 @@ void addEvalCommand(CLI::App& app, CommandSet& commands);
 void addDatasetImportCommand(CLI::App& dataset, CommandSet& commands);
 /// `linework tune-vf` (tune_vf_command.cpp).
 void addTuneVfCommand(CLI::App& app, CommandSet& commands);
+/// `linework apriltag` (apriltag_command.cpp).
+void addAprilTagCommand(CLI::App& app, CommandSet& commands);
+/// `linework capture` (capture_command.cpp).
+void addCaptureCommand(CLI::App& app, CommandSet& commands);
 
 }  // namespace linework::apps

@@ -5,14 +5,18 @@
 #include <iostream>
 #include <memory>
 #include <stdexcept>
+#include <string>
+#include <vector>
 
 #include <linework/calibration/calibration_file.hpp>
 #include <linework/datasets/dataset.hpp>
 #include <linework/datasets/import.hpp>
+#include <linework/datasets/rosbag.hpp>
 #include <linework/models/environment.hpp>
 #include <linework/models/robot.hpp>
 #include <linework/sim/synth.hpp>
 
+#include "cli_inputs.hpp"
 #include "command_set.hpp"
 #include "commands.hpp"
 
@@ -82,6 +86,12 @@ int datasetShow(const std::string& dir, bool decode_images) {
 //                           --pose-kind cam_obj|world_cam --object NAME] [--first N --last M]
 //                           [--rate HZ | --stamps FILE] [--gray] --out DIR [--overwrite]
 //   linework dataset import --format euroc EUROC_DIR [--max-frames N --step K] --out DIR
+//   linework dataset import --format rosbag BAG --left-topic T --right-topic T
+//                           [--camera-info-topics LEFT,RIGHT] [--gt-topic T [--gt-frame NAME]]...
+//                           [--max-skew S] [--gray] --out DIR
+//     (--gt-topic and --gt-frame repeat: the i-th --gt-frame names the i-th --gt-topic's
+//      poses; one --gt-topic alone may leave out --gt-frame: stereo_left)
+//   linework dataset export --format rosbag DIR --out BAG [--estimates RUN] [--topic-prefix P]
 //   linework dataset convert DIR --out DIR2 [--gray] [--from N --to M]
 namespace linework::apps {
 
@@ -97,6 +107,9 @@ struct DatasetImportArgs {
   double rate_hz = 10.0;
   std::int64_t max_frames = -1;
   int step = 1;
+  std::string left_topic, right_topic, info_topics;
+  std::vector<std::string> gt_topics, gt_frames;
+  double max_skew_s = 1e-3;
   bool gray = false;
   std::string name;
   std::string out;
@@ -109,6 +122,53 @@ void checkOut(const std::string& out, bool overwrite) {
       (fs::exists(fs::path(out) / "dataset.yaml") || fs::exists(fs::path(out) / "frames.csv"))) {
     throw std::invalid_argument(out + ": already holds a dataset (give --overwrite)");
   }
+}
+
+// The --gt-topic / --gt-frame pairs, in order (see the file comment).
+std::vector<datasets::RosbagTruthTopic> truthTopics(const DatasetImportArgs& a) {
+  std::vector<std::string> names = a.gt_frames;
+  if (names.empty() && a.gt_topics.size() == 1) names.push_back("stereo_left");
+  if (names.size() != a.gt_topics.size()) {
+    throw std::invalid_argument(
+        "give one --gt-frame NAME per --gt-topic TOPIC, in the same order (got " +
+        std::to_string(a.gt_topics.size()) + " --gt-topic and " +
+        std::to_string(a.gt_frames.size()) +
+        " --gt-frame; a single --gt-topic without --gt-frame is named stereo_left)");
+  }
+  std::vector<datasets::RosbagTruthTopic> out;
+  for (std::size_t i = 0; i < names.size(); ++i) out.push_back({a.gt_topics[i], names[i]});
+  return out;
+}
+
+// --format euroc and rosbag read a SOURCE (`what`), not the sequence's patterns.
+void refuseSequenceOptions(const DatasetImportArgs& a, const std::string& what) {
+  if (a.source.empty()) throw std::invalid_argument("--format " + a.format + " needs " + what);
+  if (!a.left.empty() || !a.right.empty() || !a.poses.empty()) {
+    throw std::invalid_argument("--left/--right/--poses are for --format sequence");
+  }
+}
+
+datasets::RosbagImportOptions rosbagOptions(const DatasetImportArgs& a) {
+  refuseSequenceOptions(a, "the bag file");
+  datasets::RosbagImportOptions o;
+  o.left_topic = a.left_topic;
+  o.right_topic = a.right_topic;
+  if (!a.info_topics.empty()) {
+    const auto comma = a.info_topics.find(',');
+    if (comma == std::string::npos || a.info_topics.find(',', comma + 1) != std::string::npos) {
+      throw std::invalid_argument("--camera-info-topics must be LEFT,RIGHT, got '" + a.info_topics +
+                                  "'");
+    }
+    o.left_info_topic = a.info_topics.substr(0, comma);
+    o.right_info_topic = a.info_topics.substr(comma + 1);
+  }
+  o.ground_truth = truthTopics(a);
+  o.max_skew_s = a.max_skew_s;
+  o.gray = a.gray;
+  o.name = a.name;
+  o.created_by = "linework dataset import --format rosbag " + a.source;
+  o.overwrite = a.overwrite;
+  return o;
 }
 
 int runDatasetImport(const DatasetImportArgs& a) {
@@ -134,16 +194,7 @@ int runDatasetImport(const DatasetImportArgs& a) {
     o.object_name = a.object;
     o.camera_name = a.camera_name;
     o.calibration_file = a.calib;
-    if (!a.intrinsics.empty()) {
-      std::array<double, 4> k{};
-      char tail = 0;
-      if (std::sscanf(a.intrinsics.c_str(), "%lf,%lf,%lf,%lf%c", &k[0], &k[1], &k[2], &k[3],
-                      &tail) != 4) {
-        throw std::invalid_argument("--intrinsics must be fx,fy,cx,cy (pixels), got '" +
-                                    a.intrinsics + "'");
-      }
-      o.intrinsics_px = k;
-    }
+    if (!a.intrinsics.empty()) o.intrinsics_px = parseIntrinsics(a.intrinsics, "--intrinsics");
     o.first = a.first;
     o.last = a.last;
     o.rate_hz = a.rate_hz;
@@ -154,10 +205,7 @@ int runDatasetImport(const DatasetImportArgs& a) {
     o.overwrite = a.overwrite;
     summary = datasets::importSequence(o, a.out);
   } else if (a.format == "euroc") {
-    if (a.source.empty()) throw std::invalid_argument("--format euroc needs the EuRoC folder");
-    if (!a.left.empty() || !a.right.empty() || !a.poses.empty()) {
-      throw std::invalid_argument("--left/--right/--poses are for --format sequence");
-    }
+    refuseSequenceOptions(a, "the EuRoC folder");
     datasets::EurocImportOptions o;
     o.camera_name = a.camera_name;
     o.max_frames = a.max_frames;
@@ -166,12 +214,21 @@ int runDatasetImport(const DatasetImportArgs& a) {
     o.created_by = "linework dataset import --format euroc " + a.source;
     o.overwrite = a.overwrite;
     summary = datasets::importEuroc(a.source, a.out, o);
+  } else if (a.format == "rosbag") {
+    const datasets::RosbagImportOptions o = rosbagOptions(a);
+    summary = datasets::importRosbag(a.source, a.out, o);
   } else {
-    throw std::invalid_argument("--format must be sequence or euroc, got '" + a.format + "'");
+    throw std::invalid_argument("--format must be sequence, euroc or rosbag, got '" + a.format +
+                                "'");
   }
   std::cout << summary.message << "\n";
   return 0;
 }
+
+struct DatasetExportArgs {
+  std::string format, in, out, estimates, topic_prefix = "/linework";
+  bool overwrite = false;
+};
 
 struct DatasetConvertArgs {
   std::string in, out, name;
@@ -184,9 +241,10 @@ struct DatasetConvertArgs {
 void addDatasetImportCommand(CLI::App& dataset, CommandSet& commands) {
   auto a = std::make_shared<DatasetImportArgs>();
   CLI::App* imp = dataset.add_subcommand(
-      "import", "Import an image sequence (printf pattern, pose files) or a EuRoC folder");
-  imp->add_option("--format", a->format, "sequence | euroc")->required();
-  imp->add_option("SOURCE", a->source, "EuRoC folder (the one holding mav0/)");
+      "import",
+      "Import an image sequence (printf pattern, pose files), a EuRoC folder or a ROS 1 bag");
+  imp->add_option("--format", a->format, "sequence | euroc | rosbag")->required();
+  imp->add_option("SOURCE", a->source, "EuRoC folder (the one holding mav0/) or ROS 1 bag file");
   imp->add_option("--left", a->left, "sequence: left/mono images, printf pattern (Image_%04d.pgm)");
   imp->add_option("--right", a->right, "sequence: right images pattern (stereo, needs --calib)");
   imp->add_option("--poses", a->poses, "sequence: per-frame 4x4 row-major pose files, pattern (m)");
@@ -204,13 +262,52 @@ void addDatasetImportCommand(CLI::App& dataset, CommandSet& commands) {
   imp->add_option("--rate", a->rate_hz, "sequence: frame rate for the stamps, Hz")
       ->capture_default_str();
   imp->add_option("--stamps", a->stamps, "sequence: file of one stamp (s) per line");
-  imp->add_flag("--gray", a->gray, "sequence: convert colour images to gray");
+  imp->add_flag("--gray", a->gray, "sequence, rosbag: convert colour images to gray");
   imp->add_option("--max-frames", a->max_frames, "euroc: at most this many frames");
   imp->add_option("--step", a->step, "euroc: every step-th stereo pair")->capture_default_str();
+  imp->add_option("--left-topic", a->left_topic,
+                  "rosbag: left sensor_msgs/Image or CompressedImage");
+  imp->add_option("--right-topic", a->right_topic, "rosbag: right image topic");
+  imp->add_option("--camera-info-topics", a->info_topics,
+                  "rosbag: LEFT,RIGHT sensor_msgs/CameraInfo topics (into the calibration)");
+  imp->add_option("--gt-topic", a->gt_topics,
+                  "rosbag: ground truth, geometry_msgs/PoseStamped or TransformStamped "
+                  "(repeat for several)")
+      ->allow_extra_args(false)
+      ->take_all();
+  imp->add_option("--gt-frame", a->gt_frames,
+                  "rosbag: ground-truth name of the poses of the --gt-topic in the same place "
+                  "(one per --gt-topic; default for a single one: stereo_left)")
+      ->allow_extra_args(false)
+      ->take_all();
+  imp->add_option("--max-skew", a->max_skew_s, "rosbag: largest left/right stamp difference, s")
+      ->capture_default_str();
   imp->add_option("--name", a->name, "Dataset name (default: the folder's name)");
   imp->add_option("--out", a->out, "Dataset folder to write")->required();
   imp->add_flag("--overwrite", a->overwrite, "Replace a dataset in --out");
   commands.add(imp, [a] { return runDatasetImport(*a); });
+
+  auto e = std::make_shared<DatasetExportArgs>();
+  CLI::App* exp = dataset.add_subcommand(
+      "export", "Write a dataset (and a run's estimates) to a ROS 1 bag, for RViz");
+  exp->add_option("--format", e->format, "rosbag")->required();
+  exp->add_option("DIR", e->in, "Dataset folder")->required();
+  exp->add_option("--out", e->out, "Bag file to write")->required();
+  exp->add_option("--estimates", e->estimates, "Run folder (linework replay --out) to add");
+  exp->add_option("--topic-prefix", e->topic_prefix, "Prefix of every topic")
+      ->capture_default_str();
+  exp->add_flag("--overwrite", e->overwrite, "Replace the bag file");
+  commands.add(exp, [e] {
+    if (e->format != "rosbag") {
+      throw std::invalid_argument("--format must be rosbag, got '" + e->format + "'");
+    }
+    datasets::RosbagExportOptions o;
+    o.estimates_dir = e->estimates;
+    o.topic_prefix = e->topic_prefix;
+    o.overwrite = e->overwrite;
+    std::cout << datasets::exportRosbag(e->in, e->out, o).message << "\n";
+    return 0;
+  });
 
   auto c = std::make_shared<DatasetConvertArgs>();
   CLI::App* conv = dataset.add_subcommand(

@@ -131,6 +131,8 @@ int main(int argc, char** argv) {
   apps::addEvalCommand(app, commands);
   apps::addDatasetImportCommand(*dataset, commands);
   apps::addTuneVfCommand(app, commands);
+  apps::addAprilTagCommand(app, commands);
+  apps::addCaptureCommand(app, commands);
 
   try {
     app.parse(argc, argv);

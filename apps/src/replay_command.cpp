@@ -15,7 +15,8 @@
 // mounted on it), written to RUN_DIR/model.cao. Stereo when the dataset has right
 // images and a calibration (unless --mono); mono uses the calibration's left camera or
 // the dataset's `camera` intrinsics. The first frame is initialised from --init-pose (a
-// 4x4 row-major T_cam_obj, m) or else from the ground truth of frame --from:
+// 4x4 row-major T_cam_obj in m, or a ViSP .0.pos pose vector) or else from the ground
+// truth of frame --from:
 // T_cam_obj = inverse(T_world_<camera>) T_world_<object> (the "prior" a live run gets
 // from the Environment DB and the kinematics, here exact). On a loss the tracker
 // re-initialises from its last good pose, never from the ground truth.
@@ -107,14 +108,6 @@ double parseRate(const std::string& text) {
   return v;
 }
 
-Eigen::Isometry3d readPoseFile(const std::string& path) {
-  std::ifstream in(path);
-  if (!in) throw models::ParseError({path, 0, 0}, "cannot open the init-pose file");
-  std::stringstream text;
-  text << in.rdbuf();
-  return models::parseMatrixText(text.str(), path);
-}
-
 int runReplay(const ReplayArgs& args) {
   const double speed = parseRate(args.rate);
   const datasets::Dataset ds = datasets::Dataset::open(args.dataset);
@@ -195,7 +188,7 @@ int runReplay(const ReplayArgs& args) {
   Eigen::Isometry3d T_cam_obj_init = Eigen::Isometry3d::Identity();
   if (track) {
     if (!args.init_pose.empty()) {
-      T_cam_obj_init = readPoseFile(args.init_pose);
+      T_cam_obj_init = models::readPoseFile(args.init_pose);
     } else {
       const auto T_world_cam = ds.groundTruthPose(args.from, args.camera_name);
       const auto T_world_obj = object == "world" ? std::optional(Eigen::Isometry3d::Identity())
@@ -204,7 +197,8 @@ int runReplay(const ReplayArgs& args) {
         throw std::invalid_argument(
             "frame " + std::to_string(args.from) + ": no ground truth of '" +
             (!T_world_cam ? args.camera_name : object) +
-            "' for the initial pose: give --init-pose FILE (4x4 row-major T_cam_obj, m)");
+            "' for the initial pose: give --init-pose FILE (T_cam_obj: 4x4 row-major in m, or a "
+            "ViSP .0.pos)");
       }
       T_cam_obj_init = T_world_cam->inverse() * *T_world_obj;
     }
@@ -371,7 +365,8 @@ void addReplayCommand(CLI::App& app, CommandSet& commands) {
   replay->add_option("--scene", a->scene, "Environment DB (default: the bundled pole_crossarm)");
   replay->add_option("--model", a->model, "Tracker model (ViSP .cao) instead of the DB's");
   replay->add_option("--init-pose", a->init_pose,
-                     "4x4 row-major T_cam_obj (m) of the first frame (default: its ground truth)");
+                     "T_cam_obj of the first frame: 4x4 row-major (m) or a ViSP .0.pos "
+                     "pose vector (default: its ground truth)");
   replay->add_option("--camera-name", a->camera_name, "Ground-truth name of the left camera")
       ->capture_default_str();
   replay->add_flag("--mono", a->mono, "Track with the left camera only");

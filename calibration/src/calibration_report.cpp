@@ -172,6 +172,8 @@ std::string calibrationReportJson(const CalibrationResult& r, const ReportContex
         {{"view", r.views_rejected[i]},
          {"reason", i < r.views_rejected_why.size() ? r.views_rejected_why[i] : ""}});
   j["views_rejected"] = views_rejected;
+  j["views_relabelled"] = r.views_relabelled;
+  j["circle_centre_offset_max_px"] = r.circle_centre_offset_max_px;
   j["warnings"] = r.warnings;
   j["summary"] = {{"termination", terminationName(r.summary.termination)},
                   {"iterations", r.summary.iterations},

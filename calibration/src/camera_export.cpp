@@ -512,6 +512,42 @@ RosCameraInfo readRosCameraInfo(const std::string& path) {
   return info;
 }
 
+StereoCalibration rosStereoCalibration(const RosCameraInfo& left, const RosCameraInfo& right) {
+  auto size = [](const models::PinholeCamera& c) {
+    return std::to_string(c.width()) + "x" + std::to_string(c.height());
+  };
+  if (size(left.camera) != size(right.camera)) {
+    throw std::invalid_argument("the right camera's image size " + size(right.camera) +
+                                " differs from the left camera's (" + size(left.camera) + ")");
+  }
+  auto offset = [](const Eigen::Matrix<double, 3, 4>& P, const char* which) {
+    if (!(P(0, 0) > 0) || !(P(1, 1) > 0)) {
+      throw std::invalid_argument(std::string("the ") + which +
+                                  " camera's projection_matrix has no positive focal length");
+    }
+    return Eigen::Vector3d(P(0, 3) / P(0, 0), P(1, 3) / P(1, 1), 0.0);
+  };
+  const Eigen::Vector3d t = offset(left.projection, "left") - offset(right.projection, "right");
+  if (!(t.norm() > 0)) {
+    throw std::invalid_argument(
+        "no stereo baseline (P(0,3) and P(1,3) are the same in both cameras; the CameraInfo of "
+        "a rectified stereo pair is needed for the extrinsics)");
+  }
+  Eigen::Isometry3d T_left_right = Eigen::Isometry3d::Identity();
+  T_left_right.linear() =
+      models::nearestRotation(left.rectification.transpose() * right.rectification);
+  T_left_right.translation() = left.rectification.transpose() * t;
+  StereoCalibration calib(models::StereoRig{left.camera, right.camera, T_left_right});
+  calib.E = essentialMatrix(calib.rig);
+  calib.F = fundamentalMatrix(calib.rig);
+  calib.rectification.R1 = left.rectification;
+  calib.rectification.R2 = right.rectification;
+  calib.rectification.P1 = left.projection;
+  calib.rectification.P2 = right.projection;
+  calib.rectification.Q = qFromProjections(left.projection, right.projection);
+  return calib;
+}
+
 StereoCalibration readRosStereo(const std::string& left_path, const std::string& right_path) {
   const RosCameraInfo left = readRosCameraInfo(left_path);
   const RosCameraInfo right = readRosCameraInfo(right_path);
@@ -527,26 +563,16 @@ StereoCalibration readRosStereo(const std::string& left_path, const std::string&
   if (!(P2(0, 0) > 0) || !(P2(1, 1) > 0)) {
     throw ParseError({right_path}, "projection_matrix has no positive focal length");
   }
-  const Eigen::Vector3d t(P2(0, 3) / P2(0, 0), P2(1, 3) / P2(1, 1), 0.0);
-  if (!(t.norm() > 0)) {
+  if (P2(0, 3) == 0 && P2(1, 3) == 0) {
     throw ParseError({right_path},
                      "projection_matrix has P(0,3) = P(1,3) = 0: no baseline (is this the right "
                      "camera of a stereo pair?)");
   }
-  Eigen::Isometry3d T_right_left = Eigen::Isometry3d::Identity();
-  T_right_left.linear() =
-      models::nearestRotation(right.rectification.transpose() * left.rectification);
-  T_right_left.translation() = right.rectification.transpose() * t;
-  StereoCalibration calib(
-      models::StereoRig{left.camera, right.camera, models::inverse(T_right_left)});
-  calib.E = essentialMatrix(calib.rig);
-  calib.F = fundamentalMatrix(calib.rig);
-  calib.rectification.R1 = left.rectification;
-  calib.rectification.R2 = right.rectification;
-  calib.rectification.P1 = left.projection;
-  calib.rectification.P2 = right.projection;
-  calib.rectification.Q = qFromProjections(left.projection, right.projection);
-  return calib;
+  try {
+    return rosStereoCalibration(left, right);
+  } catch (const std::invalid_argument& e) {
+    throw ParseError({right_path}, e.what());
+  }
 }
 
 }  // namespace linework::calibration

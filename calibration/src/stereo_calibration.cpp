@@ -18,6 +18,9 @@
 #include <linework/calibration/stereo_calibration.hpp>
 #include <linework/models/pose.hpp>
 
+#include "circle_centre_bias.hpp"
+#include "grid_symmetry.hpp"
+
 namespace linework::calibration {
 
 namespace {
@@ -27,8 +30,9 @@ using Vec9 = Eigen::Matrix<double, 9, 1>;
 struct Obs {
   int id = 0;
   Eigen::Vector3d P = Eigen::Vector3d::Zero();
-  Eigen::Vector2d m = Eigen::Vector2d::Zero();
+  Eigen::Vector2d m = Eigen::Vector2d::Zero();  // the measurement the model fits
   bool inlier = true;
+  Eigen::Vector2d detected = Eigen::Vector2d::Zero();  // as detected (m before corrections)
 };
 
 struct ViewData {
@@ -298,7 +302,7 @@ Model buildModel(const std::vector<CalibrationView>& views, const TargetSpec& ta
           throw std::invalid_argument("calibration: " + v.name + ": point id " +
                                       std::to_string(d.ids[k]) + " is not a point of the " +
                                       target.describe());
-        v.obs[c].push_back({d.ids[k], points[d.ids[k]], d.pixels[k], true});
+        v.obs[c].push_back({d.ids[k], points[d.ids[k]], d.pixels[k], true, d.pixels[k]});
       }
     }
     M.views.push_back(std::move(v));
@@ -383,6 +387,70 @@ void commonPoints(const ViewData& v, std::vector<cv::Point3f>& obj, std::vector<
   }
 }
 
+/// Relabels the right image of the stereo views whose corners came in a rotated order of
+/// a symmetric grid (grid_symmetry.hpp), from each camera's mono board poses. Only for
+/// targets whose ids come from the detection order. Returns "name: why" per view.
+std::vector<std::string> relabelRotatedRightOrders(Model& M, const TargetSpec& target,
+                                                   const std::vector<cv::Mat>& rvecs_l,
+                                                   const std::vector<cv::Mat>& tvecs_l,
+                                                   const std::vector<cv::Mat>& rvecs_r,
+                                                   const std::vector<cv::Mat>& tvecs_r) {
+  std::vector<std::string> notes;
+  if (target.kind != TargetKind::kChessboard && target.kind != TargetKind::kCircleGrid)
+    return notes;
+  const std::vector<Eigen::Vector3d> points = targetPoints(target);
+  const auto symmetries = detail::gridSymmetries(points, 1e-6 * target.size_m);
+  auto pose = [](const cv::Mat& rv, const cv::Mat& tv) -> std::optional<Eigen::Isometry3d> {
+    if (rv.empty() || tv.empty()) return std::nullopt;
+    cv::Mat r, t;
+    rv.convertTo(r, CV_64F);
+    tv.convertTo(t, CV_64F);
+    return toIso({r.at<double>(0), r.at<double>(1), r.at<double>(2), t.at<double>(0),
+                  t.at<double>(1), t.at<double>(2)});
+  };
+  std::vector<std::optional<Eigen::Isometry3d>> A(M.views.size()), B(M.views.size());
+  for (size_t v = 0; v < M.views.size(); ++v) {
+    if (!isPair(M.views[v])) continue;
+    A[v] = pose(rvecs_l[v], tvecs_l[v]);
+    B[v] = pose(rvecs_r[v], tvecs_r[v]);
+  }
+  const std::vector<int> relabel = detail::rightRelabelling(A, B, symmetries);
+  for (size_t v = 0; v < M.views.size(); ++v) {
+    if (relabel[v] < 0) continue;
+    const detail::GridSymmetry& g = symmetries[static_cast<size_t>(relabel[v])];
+    for (Obs& o : M.views[v].obs[1]) {
+      o.id = g.id_of[static_cast<size_t>(o.id)];
+      o.P = points[static_cast<size_t>(o.id)];
+    }
+    notes.push_back(M.views[v].name + ": the right image's corners came in the order rotated by " +
+                    std::to_string(std::lround(g.angle_rad * 180.0 / M_PI)) +
+                    " deg; relabelled to match the left");
+  }
+  return notes;
+}
+
+/// Circle grids: every measurement becomes the detected blob centroid minus the
+/// centroid's perspective offset from the circle centre's image at the current estimate
+/// (circle_centre_bias.hpp). Returns the largest |offset|, px.
+double correctCircleCentres(Model& M, const TargetSpec& target) {
+  double largest = 0;
+  const double radius = target.spacing / 2;
+  for (int c = 0; c < M.ncam; ++c) {
+    const models::PinholeCamera camera = cameraOf(M, c);
+    const Eigen::Isometry3d T_cam_left = c == 0 ? Eigen::Isometry3d::Identity() : toIso(M.ext);
+    for (ViewData& v : M.views) {
+      const Eigen::Isometry3d T_cam_target = T_cam_left * toIso(v.pose);
+      for (Obs& o : v.obs[c]) {
+        const auto offset = detail::circleCentroidOffset(camera, T_cam_target, o.P, radius);
+        if (!offset) continue;
+        o.m = o.detected - *offset;
+        largest = std::max(largest, offset->norm());
+      }
+    }
+  }
+  return largest;
+}
+
 /// The common corners of every view that has at least 6 (cv::stereoCalibrate's input).
 void stereoCorrespondences(const Model& M, std::vector<std::vector<cv::Point3f>>& obj,
                            std::vector<std::vector<cv::Point2f>>& l,
@@ -453,6 +521,7 @@ CalibrationResult calibrate(const std::vector<CalibrationView>& views, const Tar
     if (ncam == 2) {
       std::vector<cv::Mat> rvecs_r, tvecs_r;
       res.camera_results[1].mono_rms_px = initCamera(M, 1, opt, &rvecs_r, &tvecs_r);
+      res.views_relabelled = relabelRotatedRightOrders(M, target, rvecs, tvecs, rvecs_r, tvecs_r);
       std::vector<std::vector<cv::Point3f>> obj;
       std::vector<std::vector<cv::Point2f>> l, r;
       stereoCorrespondences(M, obj, l, r);
@@ -492,6 +561,13 @@ CalibrationResult calibrate(const std::vector<CalibrationView>& views, const Tar
   int iterations = 0;
   SolveOut s = solve(M, opt, opt.huber_px, nullptr, false);
   iterations += s.iterations;
+  // 3b. Circle grids: the blob centroids' perspective bias, corrected at the estimate
+  // and re-solved (two passes: the offsets change by far less than the noise after one).
+  for (int pass = 0; target.kind == TargetKind::kCircleGrid && pass < 2; ++pass) {
+    res.circle_centre_offset_max_px = correctCircleCentres(M, target);
+    s = solve(M, opt, opt.huber_px, nullptr, false);
+    iterations += s.iterations;
+  }
   for (int pass = 0; pass < opt.max_rejection_passes; ++pass) {
     const double sigma = robustSigma(M);
     const double threshold = std::max(opt.outlier_sigmas * sigma, opt.outlier_min_px);
@@ -757,6 +833,7 @@ CalibrationResult calibrate(const std::vector<CalibrationView>& views, const Tar
     res.warnings.push_back(std::to_string(res.rejected.size()) +
                            " corner(s) rejected as outliers (listed in 'rejected')");
   for (const std::string& w : res.views_rejected_why) res.warnings.push_back("view rejected: " + w);
+  for (const std::string& w : res.views_relabelled) res.warnings.push_back("view relabelled: " + w);
   if (res.summary.termination == CalibrationTermination::kMaxIterations)
     res.warnings.push_back("Ceres stopped at max_iterations before converging");
 

@@ -146,9 +146,11 @@ std::vector<std::string> split(const std::string& s, char sep) {
   return out;
 }
 
-// Chessboard corners in OpenCV's order -> Linework ids (see targets.hpp).
-void assignChessboardIds(const cv::Mat& gray, const std::vector<cv::Point2f>& cv_corners, int cols,
-                         int rows, TargetDetection& out) {
+// Grid points in OpenCV's row-major order -> Linework ids (see targets.hpp): a
+// right-handed order, then the chessboard colour test when `colour_test` (a
+// colour-asymmetric board), else corner 0 nearest the image's bottom-left.
+void assignGridIds(const cv::Mat& gray, const std::vector<cv::Point2f>& cv_corners, int cols,
+                   int rows, bool colour_test, TargetDetection& out) {
   auto P = [&](int c, int r) {
     const cv::Point2f& p = cv_corners[static_cast<size_t>(r) * cols + c];
     return Eigen::Vector2d(p.x, p.y);
@@ -175,7 +177,7 @@ void assignChessboardIds(const cv::Mat& gray, const std::vector<cv::Point2f>& cv
     auto B = [&](int c, int r) {
       return P(k.flip_c ? cols - 1 - c : c, k.flip_r ? rows - 1 - r : r);
     };
-    if ((cols + rows) % 2 == 1) {
+    if (colour_test) {
       // Darkness of the outer square at corner 0 minus that at the last corner.
       const Eigen::Vector2d o0 = B(0, 0) - 0.5 * (B(1, 0) - B(0, 0)) - 0.5 * (B(0, 1) - B(0, 0));
       const Eigen::Vector2d oN = B(cols - 1, rows - 1) +
@@ -222,7 +224,7 @@ TargetDetection detectChessboard(const cv::Mat& gray, const TargetSpec& spec,
       if (options.sector_fallback &&
           cv::findChessboardCornersSB(gray, pattern, corners,
                                       cv::CALIB_CB_NORMALIZE_IMAGE | cv::CALIB_CB_ACCURACY)) {
-        assignChessboardIds(gray, corners, spec.cols, spec.rows, out);
+        assignGridIds(gray, corners, spec.cols, spec.rows, (spec.cols + spec.rows) % 2 == 1, out);
         out.found = true;
         out.message = "chessboard found by the sector-based detector (the classic one failed)";
         return out;
@@ -249,8 +251,55 @@ TargetDetection detectChessboard(const cv::Mat& gray, const TargetSpec& spec,
     out.subpix_half_window_px = h;
     out.message = "chessboard found, cornerSubPix window " + std::to_string(2 * h + 1) + " px";
   }
-  assignChessboardIds(gray, corners, spec.cols, spec.rows, out);
+  assignGridIds(gray, corners, spec.cols, spec.rows, (spec.cols + spec.rows) % 2 == 1, out);
   out.found = true;
+  return out;
+}
+
+// OpenCV's asymmetric grid order -> Linework ids: as given when right-handed (x along a
+// row, y two rows up), rows reversed when the row count is odd (that keeps each row's
+// half-period shift), else refused.
+bool assignAsymmetricIds(const std::vector<cv::Point2f>& centres, int cols, int rows,
+                         TargetDetection& out) {
+  auto P = [&](int c, int r) {
+    const cv::Point2f& p = centres[static_cast<size_t>(r) * cols + c];
+    return Eigen::Vector2d(p.x, p.y);
+  };
+  const Eigen::Vector2d dx = P(1, 0) - P(0, 0), dy = P(0, 2) - P(0, 0);
+  const bool right_handed = dx.x() * dy.y() - dx.y() * dy.x() < 0;
+  if (!right_handed && rows % 2 == 0) {
+    out.message =
+        "asymmetric circle grid found in a mirrored order that an even row count "
+        "cannot relabel";
+    return false;
+  }
+  out.ids.clear();
+  out.pixels.clear();
+  for (int r = 0; r < rows; ++r) {
+    for (int c = 0; c < cols; ++c) {
+      out.ids.push_back(r * cols + c);
+      out.pixels.push_back(P(c, right_handed ? r : rows - 1 - r));
+    }
+  }
+  return true;
+}
+
+TargetDetection detectCircleGrid(const cv::Mat& gray, const TargetSpec& spec) {
+  TargetDetection out;
+  std::vector<cv::Point2f> centres;
+  const int flags = spec.asymmetric ? cv::CALIB_CB_ASYMMETRIC_GRID : cv::CALIB_CB_SYMMETRIC_GRID;
+  if (!cv::findCirclesGrid(gray, cv::Size(spec.cols, spec.rows), centres, flags)) {
+    out.message =
+        std::string(spec.asymmetric ? "asymmetric" : "symmetric") + " circle grid not found";
+    return out;
+  }
+  if (spec.asymmetric) {
+    if (!assignAsymmetricIds(centres, spec.cols, spec.rows, out)) return out;
+  } else {
+    assignGridIds(gray, centres, spec.cols, spec.rows, false, out);
+  }
+  out.found = true;
+  out.message = "circle grid found (blob centroids)";
   return out;
 }
 
@@ -423,6 +472,17 @@ std::string TargetSpec::validate() const {
         return "charuco: " + charuco_dictionary + " has too few markers for " +
                std::to_string(cols) + "x" + std::to_string(rows) + " squares";
       return {};
+    case TargetKind::kCircleGrid: {
+      if (cols < 2 || rows < (asymmetric ? 3 : 2))
+        return std::string("circles: at least ") + (asymmetric ? "2x3" : "2x2") + " circles, got " +
+               std::to_string(cols) + "x" + std::to_string(rows);
+      if (!finitePositive(size_m)) return "circles: spacing must be > 0 m, got " + num(size_m);
+      const double nearest = asymmetric ? std::sqrt(2.0) * size_m : size_m;
+      if (!finitePositive(spacing) || spacing >= nearest)
+        return "circles: diameter must be > 0 and below the nearest centre distance (" +
+               num(nearest) + " m), got " + num(spacing);
+      return {};
+    }
   }
   return "unknown target kind";
 }
@@ -436,6 +496,9 @@ std::string TargetSpec::toString() const {
       return "aprilgrid:" + size + ":" + num(size_m) + ":" + num(spacing);
     case TargetKind::kCharuco:
       return "charuco:" + size + ":" + num(size_m) + ":" + num(spacing) + ":" + charuco_dictionary;
+    case TargetKind::kCircleGrid:
+      return "circles:" + size + ":" + num(size_m) + ":" + num(spacing) +
+             (asymmetric ? ":asymmetric" : "");
   }
   return {};
 }
@@ -451,6 +514,9 @@ std::string TargetSpec::describe() const {
     case TargetKind::kCharuco:
       return "ChArUco " + size + " squares of " + num(size_m * 1e3) + " mm, markers " +
              num(spacing * 1e3) + " mm, " + charuco_dictionary;
+    case TargetKind::kCircleGrid:
+      return std::string(asymmetric ? "asymmetric" : "symmetric") + " circle grid " + size + ", " +
+             num(size_m * 1e3) + " mm spacing, " + num(spacing * 1e3) + " mm circles";
   }
   return {};
 }
@@ -481,9 +547,16 @@ TargetSpec parseTargetSpec(const std::string& text) {
       throw std::invalid_argument("target '" + text +
                                   "': expected charuco:COLSxROWS:SQUARE_M:MARKER_M[:DICT] "
                                   "(squares, metres), e.g. charuco:5x7:0.04:0.03:DICT_4X4_250");
+  } else if (kind == "circles") {
+    s.kind = TargetKind::kCircleGrid;
+    if ((f.size() != 4 && f.size() != 5) || (f.size() == 5 && f[4] != "asymmetric"))
+      throw std::invalid_argument("target '" + text +
+                                  "': expected circles:COLSxROWS:SPACING_M:DIAMETER_M[:asymmetric]"
+                                  " (circles, metres), e.g. circles:7x6:0.03:0.015");
+    s.asymmetric = f.size() == 5;
   } else {
     throw std::invalid_argument("target '" + text + "': unknown kind '" + kind +
-                                "' (expected chessboard, aprilgrid or charuco)");
+                                "' (expected chessboard, aprilgrid, charuco or circles)");
   }
   (void)expected;
   const std::vector<std::string> size = split(f[1], 'x');
@@ -492,12 +565,18 @@ TargetSpec parseTargetSpec(const std::string& text) {
                                 "' must be COLSxROWS, e.g. 9x6");
   s.cols = parseInt("columns", size[0], text);
   s.rows = parseInt("rows", size[1], text);
-  s.size_m = parseDouble(s.kind == TargetKind::kAprilGrid ? "tag size" : "square size", f[2], text);
+  const bool circles = s.kind == TargetKind::kCircleGrid;
+  s.size_m = parseDouble(s.kind == TargetKind::kAprilGrid ? "tag size"
+                         : circles                        ? "spacing"
+                                                          : "square size",
+                         f[2], text);
   if (s.kind != TargetKind::kChessboard)
-    s.spacing =
-        parseDouble(s.kind == TargetKind::kAprilGrid ? "spacing" : "marker size", f[3], text);
+    s.spacing = parseDouble(s.kind == TargetKind::kAprilGrid ? "spacing"
+                            : circles                        ? "diameter"
+                                                             : "marker size",
+                            f[3], text);
   if (s.kind == TargetKind::kCharuco && f.size() == 5) s.charuco_dictionary = f[4];
-  if (s.kind == TargetKind::kChessboard || s.kind == TargetKind::kAprilGrid) {
+  if (s.kind == TargetKind::kChessboard || s.kind == TargetKind::kAprilGrid || circles) {
     if (s.size_m > 1.0)
       throw std::invalid_argument("target '" + text + "': size " + f[2] +
                                   " m is larger than 1 m; sizes are in metres (0.030 = 30 mm)");
@@ -526,6 +605,11 @@ std::vector<Eigen::Vector3d> targetPoints(const TargetSpec& spec) {
       for (const cv::Point3f& q : board->chessboardCorners) p.emplace_back(q.x, q.y, q.z);
       break;
     }
+    case TargetKind::kCircleGrid:
+      for (int r = 0; r < spec.rows; ++r)
+        for (int c = 0; c < spec.cols; ++c)
+          p.emplace_back((spec.asymmetric ? 2 * c + r % 2 : c) * spec.size_m, r * spec.size_m, 0.0);
+      break;
   }
   return p;
 }
@@ -550,6 +634,9 @@ TargetDetection detectTarget(const models::Image& image, const TargetSpec& spec,
       break;
     case TargetKind::kCharuco:
       d = detectCharuco(gray, spec);
+      break;
+    case TargetKind::kCircleGrid:
+      d = detectCircleGrid(gray, spec);
       break;
   }
   d.image_width = image.width;

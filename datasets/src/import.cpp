@@ -1,5 +1,3 @@
-#include <unistd.h>
-
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
@@ -19,6 +17,7 @@
 #include <linework/models/pose.hpp>
 
 #include "csv.hpp"
+#include "import_util.hpp"
 #include "yaml_io.hpp"
 
 namespace linework::datasets {
@@ -62,12 +61,9 @@ std::string formatFramePattern(const std::string& pattern, int frame) {
 
 namespace {
 
-std::string folderName(const std::string& dir) {
-  fs::path p = fs::path(dir).lexically_normal();
-  if (p.filename().empty()) p = p.parent_path();
-  const std::string n = p.filename().string();
-  return n.empty() ? "imported" : n;
-}
+using import_util::checkSameSize;
+using import_util::folderName;
+using import_util::TempFile;
 
 // An image file as a models::Image (8-bit gray or RGB). `at` names the frame.
 models::Image readImage(const std::string& path, const std::string& at, bool gray) {
@@ -87,24 +83,7 @@ models::Image readImage(const std::string& path, const std::string& at, bool gra
   if (m.channels() != 1 && m.channels() != 3) {
     throw ParseError({path, 0, 0}, at + "image has " + std::to_string(m.channels()) + " channels");
   }
-  if (!m.isContinuous()) m = m.clone();
-  models::Image im;
-  im.width = m.cols;
-  im.height = m.rows;
-  im.channels = m.channels();
-  im.data.assign(m.data, m.data + m.total() * m.elemSize());
-  return im;
-}
-
-void checkSameSize(const models::Image& im, const models::Image& first, const std::string& path,
-                   const std::string& at) {
-  if (im.width != first.width || im.height != first.height || im.channels != first.channels) {
-    throw ParseError({path, 0, 0},
-                     at + "image is " + std::to_string(im.width) + "x" + std::to_string(im.height) +
-                         "x" + std::to_string(im.channels) + ", the first image is " +
-                         std::to_string(first.width) + "x" + std::to_string(first.height) + "x" +
-                         std::to_string(first.channels));
-  }
+  return import_util::toImage(m);
 }
 
 std::string readWhole(const std::string& path) {
@@ -113,19 +92,6 @@ std::string readWhole(const std::string& path) {
   s << in.rdbuf();
   return s.str();
 }
-
-// A calibration written to a temporary file (the writer copies it into the dataset).
-struct TempFile {
-  fs::path path;
-  explicit TempFile(const std::string& stem)
-      : path(fs::temp_directory_path() /
-             (stem + "_" + std::to_string(::getpid()) + "_" +
-              std::to_string(reinterpret_cast<std::uintptr_t>(this)) + ".yaml")) {}
-  ~TempFile() {
-    std::error_code ec;
-    fs::remove(path, ec);
-  }
-};
 
 }  // namespace
 

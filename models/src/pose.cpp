@@ -2,6 +2,7 @@
 #include <algorithm>
 #include <charconv>
 #include <cmath>
+#include <fstream>
 #include <iomanip>
 #include <sstream>
 #include <stdexcept>
@@ -150,16 +151,20 @@ Eigen::Isometry3d isometryFromRowMajor(const std::array<double, 16>& v, double t
 
 }  // namespace
 
-Eigen::Isometry3d parseMatrixText(std::string_view text, std::string_view source,
-                                  double tolerance) {
-  std::array<double, 16> v{};
-  std::array<int, 16> line_of{};
-  int count = 0;
+namespace {
+
+struct Numbers {
+  std::vector<double> values;
+  std::vector<int> lines;  // line of each value, from 1
+};
+
+// Whitespace- or comma-separated numbers (at most `limit`; `what` names the form in the
+// "more than" message).
+Numbers readNumbers(std::string_view text, std::string_view source, size_t limit,
+                    const std::string& what) {
+  Numbers n;
   int line = 1;
   size_t i = 0;
-  const auto error = [&](int at_line, const std::string& msg) -> ParseError {
-    return ParseError({std::string(source), at_line, 0}, msg);
-  };
   while (i < text.size()) {
     const char ch = text[i];
     if (ch == '\n') {
@@ -175,22 +180,63 @@ Eigen::Isometry3d parseMatrixText(std::string_view text, std::string_view source
     while (j < text.size() && std::string_view(" \t\r\n,").find(text[j]) == std::string_view::npos)
       ++j;
     const std::string_view token = text.substr(i, j - i);
-    if (count == 16) throw error(line, "more than 16 numbers in a 4x4 matrix");
+    if (n.values.size() == limit) {
+      throw ParseError({std::string(source), line, 0}, "more than " + what);
+    }
     double value = 0;
     const auto [end, ec] = std::from_chars(token.data(), token.data() + token.size(), value);
     if (ec != std::errc() || end != token.data() + token.size()) {
-      throw error(line, "'" + std::string(token) + "' is not a number");
+      throw ParseError({std::string(source), line, 0},
+                       "'" + std::string(token) + "' is not a number");
     }
-    line_of[count] = line;
-    v[count++] = value;
+    n.lines.push_back(line);
+    n.values.push_back(value);
     i = j;
   }
-  if (count < 16) {
-    throw error(count > 0 ? line_of[count - 1] : 1,
-                "expected 16 numbers for a 4x4 matrix, found " + std::to_string(count));
+  return n;
+}
+
+Eigen::Isometry3d matrixFromNumbers(const Numbers& n, std::string_view source, double tolerance) {
+  std::array<double, 16> v{};
+  std::copy(n.values.begin(), n.values.end(), v.begin());
+  return isometryFromRowMajor(v, tolerance, [&](int k, const std::string& msg) {
+    throw ParseError({std::string(source), n.lines[static_cast<size_t>(k)], 0}, msg);
+  });
+}
+
+}  // namespace
+
+Eigen::Isometry3d parseMatrixText(std::string_view text, std::string_view source,
+                                  double tolerance) {
+  const Numbers n = readNumbers(text, source, 16, "16 numbers in a 4x4 matrix");
+  if (n.values.size() < 16) {
+    throw ParseError(
+        {std::string(source), n.lines.empty() ? 1 : n.lines.back(), 0},
+        "expected 16 numbers for a 4x4 matrix, found " + std::to_string(n.values.size()));
   }
-  return isometryFromRowMajor(v, tolerance,
-                              [&](int k, const std::string& msg) { throw error(line_of[k], msg); });
+  return matrixFromNumbers(n, source, tolerance);
+}
+
+Eigen::Isometry3d parsePoseText(std::string_view text, std::string_view source, double tolerance) {
+  const Numbers n = readNumbers(text, source, 16, "16 numbers in a pose");
+  if (n.values.size() == 16) return matrixFromNumbers(n, source, tolerance);
+  if (n.values.size() != 6) {
+    throw ParseError({std::string(source), n.lines.empty() ? 1 : n.lines.back(), 0},
+                     "expected 16 numbers (a 4x4 matrix) or 6 (a ViSP pose vector tx ty tz tux "
+                     "tuy tuz, as in .0.pos files), found " +
+                         std::to_string(n.values.size()));
+  }
+  const Eigen::Vector3d t(n.values[0], n.values[1], n.values[2]);
+  const Eigen::Vector3d tu(n.values[3], n.values[4], n.values[5]);
+  return fromRotationVector(t, tu);
+}
+
+Eigen::Isometry3d readPoseFile(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw ParseError({path, 0, 0}, "cannot open the pose file");
+  std::ostringstream text;
+  text << in.rdbuf();
+  return parsePoseText(text.str(), path);
 }
 
 std::array<double, 16> toPaper16(const Eigen::Isometry3d& T) {

@@ -118,6 +118,50 @@ TargetTexture rasterise(const std::vector<BlackRect>& rects, const TargetRect& b
   return t;
 }
 
+struct Disc {
+  double x, y, r;  // target frame
+};
+
+// Black discs (disjoint) on white: exact coverage away from the rims, 16 x 16 samples
+// on them.
+TargetTexture rasteriseDiscs(const std::vector<Disc>& discs, const TargetRect& board, double ppm) {
+  TargetTexture t = rasterise({}, board, ppm);  // white, with the size checks
+  const int width = t.image.width, height = t.image.height;
+  constexpr int kSub = 16;
+  for (const Disc& d : discs) {
+    const double X = (d.x - board.x_min_m) * ppm, Y = (board.y_max_m - d.y) * ppm, R = d.r * ppm;
+    const int u0 = std::max(0, static_cast<int>(std::floor(X - R)));
+    const int u1 = std::min(width - 1, static_cast<int>(std::ceil(X + R)));
+    const int v0 = std::max(0, static_cast<int>(std::floor(Y - R)));
+    const int v1 = std::min(height - 1, static_cast<int>(std::ceil(Y + R)));
+    for (int v = v0; v <= v1; ++v) {
+      for (int u = u0; u <= u1; ++u) {
+        // Nearest and farthest points of pixel [u, u+1] x [v, v+1] from the centre.
+        const double nx = std::clamp(X, double(u), u + 1.0) - X,
+                     ny = std::clamp(Y, double(v), v + 1.0) - Y;
+        const double fx = std::max(std::abs(u - X), std::abs(u + 1 - X));
+        const double fy = std::max(std::abs(v - Y), std::abs(v + 1 - Y));
+        double cover = 0;
+        if (fx * fx + fy * fy <= R * R) {
+          cover = 1;
+        } else if (nx * nx + ny * ny < R * R) {
+          int in = 0;
+          for (int j = 0; j < kSub; ++j) {
+            for (int i = 0; i < kSub; ++i) {
+              const double px = u + (i + 0.5) / kSub - X, py = v + (j + 0.5) / kSub - Y;
+              in += px * px + py * py <= R * R ? 1 : 0;
+            }
+          }
+          cover = static_cast<double>(in) / (kSub * kSub);
+        }
+        std::uint8_t& g = t.image.data[static_cast<size_t>(v) * width + u];
+        g = static_cast<std::uint8_t>(std::min<long>(g, std::lround(255.0 * (1.0 - cover))));
+      }
+    }
+  }
+  return t;
+}
+
 void requireValid(const std::string& why) {
   if (!why.empty()) throw std::invalid_argument(why);
 }
@@ -219,6 +263,54 @@ TargetGeometry aprilGridGeometry(const AprilGridSpec& spec) {
   g.pattern = aprilPattern(spec);
   g.board = grow(g.pattern, spec.margin_m);
   return g;
+}
+
+std::string CircleGridSpec::validate() const {
+  if (cols < 2 || rows < (asymmetric ? 3 : 2)) {
+    return std::string("CircleGridSpec: at least ") + (asymmetric ? "2 x 3" : "2 x 2") +
+           " circles, got " + std::to_string(cols) + " x " + std::to_string(rows);
+  }
+  if (!finitePositive(spacing_m) || !finitePositive(diameter_m)) {
+    return "CircleGridSpec: spacing_m and diameter_m must be finite and > 0, got " +
+           std::to_string(spacing_m) + " and " + std::to_string(diameter_m);
+  }
+  const double nearest = asymmetric ? std::sqrt(2.0) * spacing_m : spacing_m;
+  if (diameter_m >= nearest) {
+    return "CircleGridSpec: circles of " + mm(diameter_m) + " mm touch their neighbours " +
+           mm(nearest) + " mm away";
+  }
+  if (!std::isfinite(margin_m) || margin_m < 0) {
+    return "CircleGridSpec: margin_m must be finite and >= 0, got " + std::to_string(margin_m);
+  }
+  return {};
+}
+
+TargetGeometry circleGridGeometry(const CircleGridSpec& spec) {
+  requireValid(spec.validate());
+  TargetGeometry g;
+  g.description = std::string(spec.asymmetric ? "asymmetric" : "symmetric") + " circle grid " +
+                  std::to_string(spec.cols) + "x" + std::to_string(spec.rows) + ", " +
+                  mm(spec.spacing_m) + " mm spacing, " + mm(spec.diameter_m) + " mm circles";
+  double x_max = 0;
+  for (int r = 0; r < spec.rows; ++r) {
+    for (int c = 0; c < spec.cols; ++c) {
+      const double x = (spec.asymmetric ? 2 * c + r % 2 : c) * spec.spacing_m;
+      x_max = std::max(x_max, x);
+      g.points.push_back({r * spec.cols + c, Eigen::Vector3d(x, r * spec.spacing_m, 0.0)});
+    }
+  }
+  const double radius = spec.diameter_m / 2;
+  g.pattern = {-radius, -radius, x_max + radius, (spec.rows - 1) * spec.spacing_m + radius};
+  g.board = grow(g.pattern, spec.margin_m);
+  return g;
+}
+
+TargetTexture circleGridTexture(const CircleGridSpec& spec, double pixels_per_m) {
+  const TargetGeometry g = circleGridGeometry(spec);
+  std::vector<Disc> discs;
+  for (const TargetPoint& p : g.points)
+    discs.push_back({p.p_target_m.x(), p.p_target_m.y(), spec.diameter_m / 2});
+  return rasteriseDiscs(discs, g.board, pixels_per_m);
 }
 
 std::vector<AprilGridTag> aprilGridTags(const AprilGridSpec& spec) {

@@ -139,16 +139,16 @@ TEST(ReplayEvalCli, BadInputsSayWhatAndExitTwo) {
       {"replay " + kSample + " --object CrossArm --camera-name stereo_right" + out,
        "linework: frame 0: no ground truth of 'stereo_right' for the initial pose: give "
        "--init-pose "
-       "FILE (4x4 row-major T_cam_obj, m)"},
+       "FILE (T_cam_obj: 4x4 row-major in m, or a ViSP .0.pos)"},
       {"eval " + kSample + " --estimates " + (dir / "none").string() + out,
        (dir / "none" / "run.yaml").string() + ": no run.yaml: not a Linework run folder"},
       {"dataset import --format tiff" + out,
-       "linework: --format must be sequence or euroc, got 'tiff'"},
+       "linework: --format must be sequence, euroc or rosbag, got 'tiff'"},
       {"dataset import --format sequence --left img.pgm --intrinsics 1,1,1,1" + out,
        "linework: --left: pattern 'img.pgm' must have exactly one integer conversion (e.g. "
        "Image_%04d.pgm)"},
       {"dataset import --format sequence --left img_%d.pgm --intrinsics 1,2,3" + out,
-       "linework: --intrinsics must be fx,fy,cx,cy (pixels), got '1,2,3'"},
+       "linework: --intrinsics must be fx,fy,cx,cy (pixels, fx and fy > 0), got '1,2,3'"},
       {"dataset import --format euroc" + out, "linework: --format euroc needs the EuRoC folder"},
   };
   for (const Case& c : cases) {

@@ -16,6 +16,7 @@
 #include <string>
 #include <vector>
 
+#include <linework/models/camera.hpp>
 #include <linework/models/environment.hpp>
 #include <linework/models/mesh.hpp>
 #include <linework/vision/tracker_model.hpp>
@@ -227,4 +228,85 @@ TEST(TrackCli, InitCloudRegistersTheFirstFrameAndTracks) {
     const Eigen::Isometry3d T = pose(numbers(rows[k + 1]), 1);
     EXPECT_LT((T.translation() - d.truth[k].translation()).norm(), 0.005) << "frame " << k;
   }
+}
+
+// ViSP's initial-pose files: the first frame's pose as a .0.pos pose vector, and from a
+// .init file's model points with the pixels where they are (exact projections through
+// the truth, printed to 1e-9 px, so the clicked pose is the truth to ~1e-9 of the range;
+// PnP with exact pixels is exact). Both runs must track like the run from the 4x4
+// matrix: the same frame-0 pose within 0.1 mm (tracking from starts 1e-9 m apart
+// converges to the same minimum; 0.1 mm is 0.04 px at the 1.4 m range).
+TEST(TrackCli, InitialPoseFromViSPPosAndInitFiles) {
+  Data& d = Data::get();
+  const std::string intrinsics = " --intrinsics 554.2562584220407,554.2562584220407,319.5,239.5";
+  const auto reference = (d.dir / "poses_ref.csv").string();
+  ASSERT_LE(runLinework(baseArgs(d) + intrinsics + " --features edge --out " + reference).status,
+            1);
+  const Eigen::Isometry3d T = d.truth.at(0);
+  const Eigen::AngleAxisd aa(T.linear());
+  const Eigen::Vector3d tu = aa.angle() * aa.axis();
+  const auto pos = (d.dir / "init.0.pos").string();
+  {
+    std::ofstream out(pos);
+    out.precision(17);
+    out << T.translation().x() << "\n"
+        << T.translation().y() << "\n"
+        << T.translation().z() << "\n"
+        << tu.x() << "\n"
+        << tu.y() << "\n"
+        << tu.z() << "\n";
+  }
+  const std::string images = "track --images " + (d.dir / "seq" / "left" / "%06d.png").string() +
+                             " --model " + d.model + " --first 0 --last 8" + intrinsics +
+                             " --features edge";
+  const auto from_pos = (d.dir / "poses_pos.csv").string();
+  auto r = runLinework(images + " --init-pose " + pos + " --out " + from_pos);
+  ASSERT_LE(r.status, 1) << r.output;
+
+  const linework::models::PinholeCamera camera(640, 480, 554.2562584220407, 554.2562584220407,
+                                               319.5, 239.5);
+  const auto cao = linework::models::readCao(d.model);
+  ASSERT_GE(cao.points_m.size(), 8u);
+  const auto init = (d.dir / "crossarm.init").string();
+  std::ostringstream pixels;
+  pixels.precision(12);
+  {
+    std::ofstream out(init);
+    out.precision(17);
+    out << "# 3D points of the crossarm assembly (m)\n8\n";
+    for (int i = 0; i < 8; ++i) {
+      const Eigen::Vector3d p = cao.points_m[static_cast<size_t>(i)];
+      out << p.x() << " " << p.y() << " " << p.z() << "  # point " << i << "\n";
+      const auto px = camera.project(T * p);
+      ASSERT_TRUE(px.has_value());
+      pixels << px->x() << "," << px->y() << " ";
+    }
+  }
+  const auto from_init = (d.dir / "poses_init.csv").string();
+  r = runLinework(images + " --init-points " + init + " --init-pixels '" + pixels.str() +
+                  "' --out " + from_init);
+  ASSERT_LE(r.status, 1) << r.output;
+  EXPECT_THAT(r.output, HasSubstr("initial pose from 8 clicked points, RMS "));
+  const auto want = numbers(lines(reference)[1]);
+  for (const auto& file : {from_pos, from_init}) {
+    const auto got = numbers(lines(file)[1]);
+    EXPECT_LT((pose(got, 1).translation() - pose(want, 1).translation()).norm(), 1e-4) << file;
+  }
+
+  // Clicks in the wrong order do not fit; a pose is required one way or the other.
+  std::string shuffled = pixels.str();
+  const auto first_space = shuffled.find(' ');
+  shuffled = shuffled.substr(first_space + 1) + shuffled.substr(0, first_space);
+  r = runLinework(images + " --init-points " + init + " --init-pixels '" + shuffled + "' --out " +
+                  from_init);
+  EXPECT_EQ(r.status, 2) << r.output;
+  EXPECT_THAT(r.output, HasSubstr("linework: --init-points " + init +
+                                  " with --init-pixels: the clicks do not fit the points: "));
+  r = runLinework(images + " --out " + from_init);
+  EXPECT_EQ(r.status, 2) << r.output;
+  EXPECT_THAT(r.output, HasSubstr("linework: give the first frame's pose: --init-pose FILE, or "
+                                  "--init-points FILE.init with --init-pixels"));
+  r = runLinework(images + " --init-points " + init + " --init-pixels '1,2 3' --out " + from_init);
+  EXPECT_EQ(r.status, 2) << r.output;
+  EXPECT_THAT(r.output, HasSubstr("linework: --init-pixels: '3' is not a pixel u,v"));
 }

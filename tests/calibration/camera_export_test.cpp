@@ -11,6 +11,7 @@
 #include <cmath>
 #include <filesystem>
 #include <string>
+#include <support/error_text.hpp>
 #include <support/files.hpp>
 #include <support/property.hpp>
 
@@ -22,6 +23,7 @@
 namespace lc = linework::calibration;
 namespace lm = linework::models;
 namespace fs = std::filesystem;
+using linework::testing::errorOf;
 using linework::testing::readText;
 using linework::testing::replay;
 using linework::testing::uniform;
@@ -60,16 +62,6 @@ void expectSameRig(const lm::StereoRig& a, const lm::StereoRig& b, double tol) {
   expectSameCamera(a.left, b.left, tol);
   expectSameCamera(a.right, b.right, tol);
   EXPECT_LE((a.T_left_right.matrix() - b.T_left_right.matrix()).cwiseAbs().maxCoeff(), tol);
-}
-
-template <typename F>
-std::string errorOf(F&& f) {
-  try {
-    f();
-  } catch (const std::exception& e) {
-    return e.what();
-  }
-  return "(no error)";
 }
 
 /// 1-based line of the first line starting with `prefix`.
@@ -194,6 +186,50 @@ TEST_F(CameraExport, RosStereoRoundTrip) {
   EXPECT_EQ(info.camera_name, "wrist");
   EXPECT_TRUE(info.rectification.isIdentity());
   EXPECT_EQ(info.projection.leftCols<3>(), cam.cameraMatrix());
+}
+
+// rosStereoCalibration, the R/P -> rig step of readRosStereo and of the ROS bag importer:
+// the rig of a rectified pair comes back (1e-12 as RosStereoRoundTrip); an offset common
+// to both P (t_l = t_r + baseline, t_l != 0) gives the same rig, since only t_l - t_r
+// enters; degenerate pairs give the documented texts.
+TEST_F(CameraExport, RosStereoCalibrationFromRAndP) {
+  auto rng = linework::testing::rng();
+  const int n = linework::testing::trials(20);
+  for (int i = 0; i < n; ++i) {
+    const lm::StereoRig rig = randomRig(rng);
+    const lc::StereoRectification rect = lc::computeRectification(rig);
+    lc::RosCameraInfo left(rig.left), right(rig.right);
+    left.rectification = rect.R1;
+    left.projection = rect.P1;
+    right.rectification = rect.R2;
+    right.projection = rect.P2;
+    SCOPED_TRACE("trial " + std::to_string(i) + replay());
+    const lc::StereoCalibration c = lc::rosStereoCalibration(left, right);
+    expectSameRig(c.rig, rig, 1e-12);
+    EXPECT_EQ(c.rectification.P2, rect.P2);
+    EXPECT_EQ(c.rectification.R1, rect.R1);
+    // Shift both rectified centres by (0.7, -0.2, 0) m: P(0,3) += fx' 0.7, P(1,3) += fy' (-0.2).
+    for (lc::RosCameraInfo* info : {&left, &right}) {
+      info->projection(0, 3) += info->projection(0, 0) * 0.7;
+      info->projection(1, 3) += info->projection(1, 1) * -0.2;
+    }
+    expectSameRig(lc::rosStereoCalibration(left, right).rig, rig, 1e-12);
+  }
+  const lm::PinholeCamera cam = randomCamera(rng);
+  lc::RosCameraInfo mono(cam);
+  mono.projection.leftCols<3>() = cam.cameraMatrix();
+  EXPECT_EQ(errorOf([&] { lc::rosStereoCalibration(mono, mono); }),
+            "no stereo baseline (P(0,3) and P(1,3) are the same in both cameras; the CameraInfo "
+            "of a rectified stereo pair is needed for the extrinsics)");
+  lc::RosCameraInfo no_focal = mono;
+  no_focal.projection(0, 0) = 0;
+  EXPECT_EQ(errorOf([&] { lc::rosStereoCalibration(no_focal, mono); }),
+            "the left camera's projection_matrix has no positive focal length");
+  EXPECT_EQ(errorOf([&] { lc::rosStereoCalibration(mono, no_focal); }),
+            "the right camera's projection_matrix has no positive focal length");
+  const lc::RosCameraInfo small(lm::PinholeCamera(320, 240, 300, 300, 160, 120));
+  EXPECT_EQ(errorOf([&] { lc::rosStereoCalibration(mono, small); }),
+            "the right camera's image size 320x240 differs from the left camera's (640x480)");
 }
 
 // The ViSP XML is read back by ViSP's own vpXmlParserCamera (readVispCamera uses it).

@@ -6,6 +6,7 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <string>
@@ -89,6 +90,42 @@ TEST(StereoCalibration, RenderedImagesRecoverTheTrueRig) {
   EXPECT_NEAR(r.epipolar_rms_px, 0.2 * std::sqrt(2.0), 0.08);
 }
 
+// Issue 21: a rendered circle-grid sweep calibrates within the chessboard test's bounds
+// (the same rig, poses drawn for the circle board, the same 0.2 px added noise, the
+// same 0.2% / 3 sd / 0.1% bounds and their reasons). The blob centroids' perspective
+// offset (targets.hpp: f (R/Z)^2 sin cos, ~0.05-0.1 px here) is corrected by step 3b and
+// must have been non-zero; stereo views whose right grid came rotated are relabelled.
+TEST(StereoCalibration, RenderedCircleGridRecoversTheTrueRig) {
+  const lm::StereoRig rig = lt::trueRig();
+  const auto poses =
+      lt::scenePoses(rig, 20, 7, linework::sim::circleGridGeometry(lt::sceneCircleBoard()));
+  ASSERT_EQ(poses.size(), 20u);
+  int missed = 0;
+  const auto views = lt::renderedViews(
+      rig, poses, 0.2, lt::seed(41), &missed,
+      linework::sim::circleGridTexture(lt::sceneCircleBoard(), 4000.0), lt::sceneCircleTarget());
+  ASSERT_GE(views.size(), 18u) << missed << " pairs not detected";
+  const lc::CalibrationResult r =
+      lc::calibrateStereo(views, lt::sceneCircleTarget(), lt::sceneOptions());
+  ASSERT_TRUE(r.summary.ok()) << r.summary.report();
+  std::printf(
+      "circles: %s\nrms %.3f px, sigma %.3f px, largest centre offset %.3f px, %zu "
+      "relabelled\n",
+      r.summary.report().c_str(), r.rms_px, r.sigma_px, r.circle_centre_offset_max_px,
+      r.views_relabelled.size());
+  EXPECT_GT(r.circle_centre_offset_max_px, 0.01);
+  EXPECT_EQ(r.per_view.size(), views.size());
+  const auto est = keyParameters(r), sd = keyStdDevs(r), truth = keyTruth(rig);
+  for (int i = 0; i < 9; ++i) {
+    const double err = est[i] - truth[i];
+    std::printf("  %-8s true %.5f est %.5f err %+.5f sd %.5f (%.2f sd, %.4f%%)\n", kNames[i],
+                truth[i], est[i], err, sd[i], err / sd[i], 100 * std::abs(err / truth[i]));
+    EXPECT_LT(std::abs(err), 3 * sd[i]) << kNames[i] << lt::replay();
+    EXPECT_LT(std::abs(err), (i < 8 ? 0.002 : 0.001) * truth[i]) << kNames[i];
+  }
+  EXPECT_NEAR(r.rms_px, 0.2 * std::sqrt(2.0), 0.05);
+}
+
 TEST(StereoCalibration, StdDevsAgreeWithTheMonteCarloSpread) {
   // Same poses, new noise per seed (exact projections + sigma = 0.2 px isolate the
   // estimator from the detector). For each parameter the sample standard deviation of the
@@ -159,6 +196,50 @@ TEST(StereoCalibration, OutliersAreRejectedAndListed) {
   bool warned = false;
   for (const auto& w : r.warnings) warned |= w.find("rejected") != std::string::npos;
   EXPECT_TRUE(warned);
+}
+
+// The 180 degree ambiguity of a rectangular chessboard: one view's right image lists
+// its corners in the rotated order (corner (c, r) under the id of (cols-1-c, rows-1-r),
+// id -> N-1-id), as a detector does for a board seen upside down. That view must be
+// relabelled and used: the calibration is then the one of the correctly labelled set
+// (the same corners and pixels; only the order of the residuals differs, so 1e-9
+// relative covers the floating-point reordering), and its RMS is no worse than with the
+// view left out (the RMS of ~2600 residual norms has a relative standard error of
+// ~1/sqrt(2 * 2600) = 1.4%; 5% is 3.5 of them).
+TEST(StereoCalibration, ARightImageInRotatedOrderIsRelabelledAndUsed) {
+  const lm::StereoRig rig = lt::trueRig();
+  const auto poses = lt::scenePoses(rig, 12, 5);
+  const auto views = lt::syntheticViews(rig, poses, 0.2, lt::seed(9));
+  const int n = static_cast<int>(lc::targetPoints(lt::sceneTarget()).size());
+  for (const int flipped : {0, 4, 11}) {
+    auto reversed = views;
+    lc::TargetDetection& d = reversed[static_cast<size_t>(flipped)].right;
+    std::vector<std::pair<int, Eigen::Vector2d>> corners;
+    for (size_t k = 0; k < d.ids.size(); ++k) corners.emplace_back(n - 1 - d.ids[k], d.pixels[k]);
+    std::sort(corners.begin(), corners.end(),
+              [](const auto& a, const auto& b) { return a.first < b.first; });
+    for (size_t k = 0; k < corners.size(); ++k) {
+      d.ids[k] = corners[k].first;
+      d.pixels[k] = corners[k].second;
+    }
+    auto dropped = views;
+    dropped.erase(dropped.begin() + flipped);
+    const auto truth = lc::calibrateStereo(views, lt::sceneTarget(), lt::sceneOptions());
+    const auto r = lc::calibrateStereo(reversed, lt::sceneTarget(), lt::sceneOptions());
+    const auto without = lc::calibrateStereo(dropped, lt::sceneTarget(), lt::sceneOptions());
+    ASSERT_EQ(r.views_relabelled.size(), 1u) << flipped;
+    EXPECT_EQ(r.views_relabelled[0],
+              "pair " + std::to_string(flipped) +
+                  ": the right image's corners came in the order rotated by 180 deg; relabelled "
+                  "to match the left");
+    EXPECT_TRUE(r.views_rejected.empty()) << flipped;
+    EXPECT_EQ(r.per_view.size(), views.size()) << flipped;
+    const auto est = keyParameters(r), want = keyParameters(truth);
+    for (int i = 0; i < 9; ++i) EXPECT_NEAR(est[i], want[i], 1e-9 * std::abs(want[i])) << kNames[i];
+    EXPECT_NEAR(r.rms_px, truth.rms_px, 1e-9);
+    EXPECT_LE(r.rms_px, 1.05 * without.rms_px) << flipped;
+    EXPECT_TRUE(truth.views_relabelled.empty());
+  }
 }
 
 TEST(StereoCalibration, WarnsWhenPairsAreNotSynchronised) {

@@ -58,13 +58,28 @@ inline calibration::TargetSpec sceneTarget() {
   return calibration::parseTargetSpec("chessboard:11x8:0.03");
 }
 
+/// A symmetric circle grid of the chessboard's extent: 12 x 9 circles of 15 mm at 30 mm.
+inline sim::CircleGridSpec sceneCircleBoard() {
+  sim::CircleGridSpec s;
+  s.cols = 12;
+  s.rows = 9;
+  s.spacing_m = 0.03;
+  s.diameter_m = 0.015;
+  s.margin_m = 0.03;
+  return s;
+}
+
+inline calibration::TargetSpec sceneCircleTarget() {
+  return calibration::parseTargetSpec("circles:12x9:0.03:0.015");
+}
+
 /// `count` board poses T_left_target with the whole board in view of both cameras,
 /// spread over the left image (3 x 3 regions), tilted up to 40 degrees (OpenCV's classic
 /// detector starts missing boards beyond ~45), 0.65-1.3 m away (the stereo overlap of a
 /// 0.3 m baseline keeps the board this far).
-inline std::vector<Eigen::Isometry3d> scenePoses(const models::StereoRig& rig, int count,
-                                                 std::uint64_t seed) {
-  const sim::TargetGeometry g = sim::chessboardGeometry(sceneBoard());
+inline std::vector<Eigen::Isometry3d> scenePoses(
+    const models::StereoRig& rig, int count, std::uint64_t seed,
+    const sim::TargetGeometry& g = sim::chessboardGeometry(sceneBoard())) {
   sim::SweepOptions o;
   o.count = 4 * count;
   o.max_tilt_deg = 40;
@@ -152,10 +167,23 @@ inline std::vector<calibration::CalibrationView> syntheticSingleViews(
 /// Renders the board for both cameras at each pose (TargetRenderer), detects it with the
 /// calibration module's detector and adds N(0, sigma^2) to every detected coordinate.
 /// Pairs where either detection fails are left out (and counted in *missed).
+/// The same for any target: its texture and the calibration module's spec of it.
+inline std::vector<calibration::CalibrationView> renderedViews(
+    const models::StereoRig& rig, const std::vector<Eigen::Isometry3d>& poses, double sigma_px,
+    std::uint64_t seed, int* missed, const sim::TargetTexture& texture,
+    const calibration::TargetSpec& target);
+
 inline std::vector<calibration::CalibrationView> renderedViews(
     const models::StereoRig& rig, const std::vector<Eigen::Isometry3d>& poses, double sigma_px,
     std::uint64_t seed, int* missed = nullptr) {
-  const sim::TargetTexture texture = sim::chessboardTexture(sceneBoard(), 4000.0);
+  return renderedViews(rig, poses, sigma_px, seed, missed,
+                       sim::chessboardTexture(sceneBoard(), 4000.0), sceneTarget());
+}
+
+inline std::vector<calibration::CalibrationView> renderedViews(
+    const models::StereoRig& rig, const std::vector<Eigen::Isometry3d>& poses, double sigma_px,
+    std::uint64_t seed, int* missed, const sim::TargetTexture& texture,
+    const calibration::TargetSpec& target) {
   sim::TargetRenderer renderer(texture);
   std::mt19937_64 rng(seed);
   std::normal_distribution<double> n(0.0, sigma_px);
@@ -170,8 +198,8 @@ inline std::vector<calibration::CalibrationView> renderedViews(
     }
     calibration::CalibrationView v;
     v.name = "pair " + std::to_string(i);
-    v.left = calibration::detectTarget(left, sceneTarget());
-    v.right = calibration::detectTarget(right, sceneTarget());
+    v.left = calibration::detectTarget(left, target);
+    v.right = calibration::detectTarget(right, target);
     if (!v.left.found || !v.right.found) {
       if (missed) ++*missed;
       continue;

@@ -6,6 +6,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdio>
 #include <filesystem>
 #include <opencv2/aruco/charuco.hpp>
 #include <string>
@@ -122,6 +123,84 @@ TEST(ChessboardDetection, IdsFollowTheBoardNotTheImage) {
       if (turn) expected = Eigen::Vector2d(image.width - 1, image.height - 1) - expected;
       EXPECT_LT((d.pixels[k] - expected).norm(), 1e-3)
           << "id " << d.ids[k] << (turn ? " turned" : "");
+    }
+  }
+}
+
+TEST(CircleGrid, SpecPointsAndErrors) {
+  const auto c = lc::parseTargetSpec("circles:7x6:0.03:0.015");
+  EXPECT_EQ(c.kind, lc::TargetKind::kCircleGrid);
+  EXPECT_FALSE(c.asymmetric);
+  EXPECT_EQ(c.toString(), "circles:7x6:0.03:0.015");
+  EXPECT_EQ(c.describe(), "symmetric circle grid 7x6, 30 mm spacing, 15 mm circles");
+  const auto a = lc::parseTargetSpec("circles:4x11:0.02:0.015:asymmetric");
+  EXPECT_TRUE(a.asymmetric);
+  EXPECT_EQ(lc::parseTargetSpec(a.toString()).toString(), "circles:4x11:0.02:0.015:asymmetric");
+  // The layouts are the simulator's (computed twice: calibration does not depend on sim).
+  for (const bool asym : {false, true}) {
+    ls::CircleGridSpec cs;
+    cs.cols = 4;
+    cs.rows = 5;
+    cs.spacing_m = 0.02;
+    cs.diameter_m = 0.012;
+    cs.asymmetric = asym;
+    const auto sim = ls::circleGridGeometry(cs);
+    const auto cal = lc::targetPoints(
+        lc::parseTargetSpec(std::string("circles:4x5:0.02:0.012") + (asym ? ":asymmetric" : "")));
+    ASSERT_EQ(cal.size(), sim.points.size());
+    for (size_t i = 0; i < cal.size(); ++i)
+      EXPECT_LT((cal[i] - sim.points[i].p_target_m).norm(), 1e-12) << i;
+  }
+  EXPECT_EQ(parseError("circles:7x6:0.03"),
+            "target 'circles:7x6:0.03': expected circles:COLSxROWS:SPACING_M:DIAMETER_M"
+            "[:asymmetric] (circles, metres), e.g. circles:7x6:0.03:0.015");
+  EXPECT_EQ(parseError("circles:7x6:0.03:0.015:skew"),
+            "target 'circles:7x6:0.03:0.015:skew': expected circles:COLSxROWS:SPACING_M:"
+            "DIAMETER_M[:asymmetric] (circles, metres), e.g. circles:7x6:0.03:0.015");
+  EXPECT_EQ(parseError("circles:7x6:0.03:0.03"),
+            "target 'circles:7x6:0.03:0.03': circles: diameter must be > 0 and below the "
+            "nearest centre distance (0.03 m), got 0.03");
+  EXPECT_EQ(parseError("circles:4x2:0.03:0.01:asymmetric"),
+            "target 'circles:4x2:0.03:0.01:asymmetric': circles: at least 2x3 circles, got 4x2");
+  EXPECT_THAT(parseError("circle:7x6:0.03:0.015"),
+              HasSubstr("(expected chessboard, aprilgrid, charuco or circles)"));
+}
+
+TEST(CircleGrid, DetectionFindsEveryCentreWithItsId) {
+  // On the exact texture (fronto-parallel, no perspective: the blob centroid IS the
+  // centre's image) every centre must carry the id of its point, at pixelOf(point),
+  // upright and, for the asymmetric grid, turned by 180 degrees (then the point reflected
+  // through the image centre). OpenCV's blob detector averages the contours' centroids
+  // over its threshold steps; on the 16 x 16-sampled anti-aliased rim of a 24 px disc
+  // that is within 0.05 px of the centre (measured below 1e-4 px on these textures).
+  for (const bool asym : {false, true}) {
+    ls::CircleGridSpec spec;
+    spec.cols = asym ? 4 : 7;
+    spec.rows = asym ? 9 : 6;
+    spec.spacing_m = 0.03;
+    spec.diameter_m = 0.02;
+    spec.asymmetric = asym;
+    const ls::TargetGeometry g = ls::circleGridGeometry(spec);
+    const ls::TargetTexture tex = ls::circleGridTexture(spec, 1200.0);
+    const auto target = lc::parseTargetSpec(std::string(asym ? "circles:4x9" : "circles:7x6") +
+                                            ":0.03:0.02" + (asym ? ":asymmetric" : ""));
+    // A symmetric grid turned by 180 degrees is the same image (its ids follow the image,
+    // as a colour-symmetric chessboard's do), so only the asymmetric one is turned.
+    for (const bool turn : {false, true}) {
+      if (turn && !asym) continue;
+      const lm::Image image = turn ? turned(tex.image) : tex.image;
+      const lc::TargetDetection d = lc::detectTarget(image, target);
+      ASSERT_TRUE(d.found) << d.message;
+      ASSERT_EQ(d.ids.size(), g.points.size());
+      double worst = 0;
+      for (size_t k = 0; k < d.ids.size(); ++k) {
+        Eigen::Vector2d expected = tex.pixelOf(g.points[d.ids[k]].p_target_m);
+        if (turn) expected = Eigen::Vector2d(image.width - 1, image.height - 1) - expected;
+        worst = std::max(worst, (d.pixels[k] - expected).norm());
+      }
+      std::printf("%s%s: worst centre %.4f px\n", asym ? "asymmetric" : "symmetric",
+                  turn ? " turned" : "", worst);
+      EXPECT_LT(worst, 0.05) << (asym ? "asymmetric" : "symmetric") << (turn ? " turned" : "");
     }
   }
 }

@@ -355,10 +355,89 @@ TEST(Cao, ReaderErrorsNameFileAndLine) {
   EXPECT_EQ(message("V1\n1\n0 0 x\n"), "bad.cao:3: point coordinate must be a number, got 'x'");
   EXPECT_EQ(message("V1\n1\n0 0 0\n0\n"),
             "bad.cao:4: unexpected end of file, expected count of faces from lines");
-  EXPECT_EQ(message("V1\nload(\"other.cao\")\n"),
-            "bad.cao:2: load(...) includes are not supported by this reader");
   // Old files without the cylinder and circle sections are fine, as in ViSP.
   EXPECT_EQ(message("V1\n1\n0 0 0\n0\n0\n0\n"), "no error");
+}
+
+// ViSP's load(...) includes: nested, relative to the including file, with the part's
+// pose t=[...], tu=[...] (ViSP 3.5's syntax); a file loaded twice is taken once, as ViSP
+// does. Exact: the flattened points are the part's points mapped by T, compared with
+// the same map done here (Eigen, the same operations in the same order).
+TEST(CaoIncludes, NestedRelativeIncludesFlattenInViSPsOrder) {
+  const fs::path dir = tempDir();
+  fs::create_directories(dir / "parts" / "deep");
+  const lm::CaoModel box = lm::caoBox({0.1, 0.2, 0.3});
+  const lm::CaoModel rod = lm::caoFrustum(0.01, 0.01, 0.5);  // a cylinder and two circles
+  lm::writeCao((dir / "parts" / "deep" / "rod.cao").string(), rod);
+  writeText(dir / "parts" / "box.cao",
+            "V1\n# the rod, 1 m along x and turned 90 deg about z\n"
+            "load(\"deep/rod.cao\", t=[1; 0; 0], tu=[0; 0; 90deg])\n" +
+                lm::caoText(box).substr(3));
+  writeText(dir / "main.cao",
+            "V1\nload(\"parts/box.cao\")\n  load(\"parts/deep/rod.cao\")\n"
+            "1\n0 0 2\n0\n0\n0\n0\n1\n0.05 0 0 0\n");
+  const lm::CaoModel m = lm::readCao((dir / "main.cao").string());
+  EXPECT_EQ(m.name, "main");
+  // The rod (through box.cao), then the box, then main's own point; the second load of
+  // rod.cao is skipped.
+  const size_t nr = rod.points_m.size(), nb = box.points_m.size();
+  ASSERT_EQ(m.points_m.size(), nr + nb + 1);
+  Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
+  T.translation() = Eigen::Vector3d(1, 0, 0);
+  T.linear() = Eigen::AngleAxisd(M_PI / 2, Eigen::Vector3d::UnitZ()).toRotationMatrix();
+  for (size_t i = 0; i < nr; ++i) EXPECT_EQ(m.points_m[i], T * rod.points_m[i]) << i;
+  for (size_t i = 0; i < nb; ++i) EXPECT_EQ(m.points_m[nr + i], box.points_m[i]) << i;
+  EXPECT_EQ(m.points_m.back(), Eigen::Vector3d(0, 0, 2));
+  ASSERT_EQ(m.cylinders.size(), rod.cylinders.size());
+  EXPECT_EQ(m.cylinders[0].axis_a, rod.cylinders[0].axis_a);
+  EXPECT_EQ(m.cylinders[0].radius_m, rod.cylinders[0].radius_m);
+  ASSERT_EQ(m.faces_from_points.size(), box.faces_from_points.size());
+  for (size_t f = 0; f < box.faces_from_points.size(); ++f) {
+    for (size_t k = 0; k < box.faces_from_points[f].indices.size(); ++k) {
+      EXPECT_EQ(m.faces_from_points[f].indices[k],
+                box.faces_from_points[f].indices[k] + static_cast<int>(nr));
+    }
+  }
+  ASSERT_EQ(m.circles.size(), rod.circles.size() + 1);
+  EXPECT_EQ(m.circles.back().centre, static_cast<int>(nr + nb));  // main's own point
+  EXPECT_EQ(m.circles.back().radius_m, 0.05);
+}
+
+TEST(CaoIncludes, RefusesCyclesMissingFilesAndBadParametersNamingThePlace) {
+  const fs::path dir = tempDir();
+  auto message = [&](const fs::path& file) {
+    try {
+      lm::readCao(file.string());
+    } catch (const lm::ParseError& e) {
+      return std::string(e.what());
+    }
+    return std::string("no error");
+  };
+  const std::string a = (dir / "a.cao").string(), b = (dir / "b.cao").string();
+  writeText(a, "V1\nload(\"b.cao\")\n0\n0\n0\n0\n");
+  writeText(b, "V1\n# back to a\nload(\"a.cao\")\n0\n0\n0\n0\n");
+  EXPECT_EQ(message(a),
+            b + ":3: load(\"a.cao\") is an include cycle: " + a + " -> " + b + " -> " + a);
+  writeText(a, "V1\nload(\"a.cao\")\n");
+  EXPECT_EQ(message(a), a + ":2: load(\"a.cao\") is an include cycle: " + a + " -> " + a);
+  writeText(a, "V1\nload(\"sub/none.cao\")\n");
+  EXPECT_EQ(message(a),
+            a + ":2: cannot open the included file '" + (dir / "sub/none.cao").string() + "'");
+  writeText(a, "V1\nload(\"b.cao\", s=[1; 2; 3])\n");
+  EXPECT_EQ(message(a), a + ":2: load(...): unknown parameter 's=[1; 2; 3]', expected "
+                            "t=[x; y; z] (m) or tu=[a; b; c] (rad or deg)");
+  writeText(a, "V1\nload(\"b.cao\", t=[1; 2])\n");
+  EXPECT_EQ(message(a), a + ":2: load(...): t=[...] needs 3 numbers separated by ';', got '1; 2'");
+  writeText(a, "V1\nload(b.cao)\n");
+  EXPECT_EQ(message(a), a + ":2: load(...) needs a quoted file name, as in load(\"part.cao\")");
+  // A file of includes only still needs its sections, as ViSP reads it.
+  writeText(b, "V1\n0\n0\n0\n0\n");
+  writeText(a, "V1\nload(\"b.cao\")\n");
+  EXPECT_EQ(message(a), a + ":2: missing the 3D points section");
+  // An error inside an included file names that file and its line.
+  writeText(b, "V1\n1\n0 0 x\n");
+  writeText(a, "V1\nload(\"b.cao\")\n");
+  EXPECT_EQ(message(a), b + ":3: point coordinate must be a number, got 'x'");
 }
 
 // ---------------------------------------------------------------------------

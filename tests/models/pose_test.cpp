@@ -5,6 +5,7 @@
 // shows up at 1e-1).
 #include <gtest/gtest.h>
 
+#include <cstdio>
 #include <support/property.hpp>
 
 #include <linework/models/errors.hpp>
@@ -144,6 +145,40 @@ TEST(Pose, MatrixTextErrorsNameTheLine) {
   } catch (const lm::ParseError& e) {
     EXPECT_EQ(e.where().line, 1);
     EXPECT_NE(e.message().find("is not a rotation"), std::string::npos) << e.what();
+  }
+}
+
+// ViSP's .0.pos pose vector (tx ty tz tux tuy tuz, one per line as vpMbTracker::savePose
+// writes it) is fromRotationVector exactly: the same arithmetic on the same numbers.
+TEST(Pose, PoseTextReadsMatricesAndViSPPoseVectors) {
+  auto rng = linework::testing::rng();
+  for (int i = 0, n = trials(500); i < n; ++i) {
+    const auto T = randomPose(rng);
+    const Eigen::AngleAxisd aa(T.linear());
+    const Eigen::Vector3d tu = aa.angle() * aa.axis();
+    char text[256];
+    std::snprintf(text, sizeof text, "%.17g\n%.17g\n%.17g\n%.17g\n%.17g\n%.17g\n",
+                  T.translation().x(), T.translation().y(), T.translation().z(), tu.x(), tu.y(),
+                  tu.z());
+    ASSERT_EQ(
+        maxDiff(lm::parsePoseText(text, "x.0.pos"), lm::fromRotationVector(T.translation(), tu)),
+        0.0)
+        << i;
+    ASSERT_LT(maxDiff(lm::parsePoseText(lm::toMatrixText(T)), T), 1e-15 * 8) << i;
+  }
+  try {
+    lm::parsePoseText("0.1 0.2 0.3\n0 0\n", "init.0.pos");
+    FAIL() << "no error";
+  } catch (const lm::ParseError& e) {
+    EXPECT_STREQ(e.what(),
+                 "init.0.pos:2: expected 16 numbers (a 4x4 matrix) or 6 (a ViSP pose "
+                 "vector tx ty tz tux tuy tuz, as in .0.pos files), found 5");
+  }
+  try {
+    lm::readPoseFile("/nonexistent/init.0.pos");
+    FAIL() << "no error";
+  } catch (const lm::ParseError& e) {
+    EXPECT_STREQ(e.what(), "/nonexistent/init.0.pos: cannot open the pose file");
   }
 }
 

@@ -279,6 +279,71 @@ TEST(ModelTracker, CovarianceIsFiniteAndPositive) {
   EXPECT_GT(tracker.diagnostics().edge_features, 20);
 }
 
+// A model split into files as ViSP users write them: main.cao loads parts/faces.cao,
+// which loads round/round.cao (the insulators' cylinders and circles) with a pose
+// t=[...], tu=[...]; the part's points are stored in the part's frame. ViSP loads
+// main.cao itself (vpMbTracker::loadCAOModel), Linework's refinement reads it with
+// models::readCao. Tracked from the same prior, the poses must equal those of the same
+// model flattened into one file: the arithmetic is the same up to the rounding of the
+// part's points through the include's pose (~1e-16 m), far below the 1e-9 m bound.
+TEST(ModelTracker, IncludedModelTracksLikeTheFlattenedModel) {
+  Sequence& seq = Sequence::get();
+  const auto dir = std::filesystem::temp_directory_path() /
+                   ("linework_tracker_includes_" + std::to_string(::getpid()));
+  std::filesystem::create_directories(dir / "parts" / "round");
+  const lw::models::CaoModel whole = lw::models::readCao(seq.model_file);
+  ASSERT_FALSE(whole.cylinders.empty());
+  ASSERT_FALSE(whole.circles.empty());
+  Eigen::Isometry3d T_faces_round = Eigen::Isometry3d::Identity();
+  T_faces_round.translation() = Eigen::Vector3d(0.25, -0.5, 0.125);
+  T_faces_round.linear() =
+      Eigen::AngleAxisd(0.5, Eigen::Vector3d(1, 2, 3).normalized()).toRotationMatrix();
+  const Eigen::Vector3d tu = Eigen::AngleAxisd(T_faces_round.linear()).angle() *
+                             Eigen::AngleAxisd(T_faces_round.linear()).axis();
+  lw::models::CaoModel round = whole, faces = whole;
+  round.lines.clear();
+  round.faces_from_lines.clear();
+  round.faces_from_points.clear();
+  for (auto& p : round.points_m) p = T_faces_round.inverse() * p;
+  faces.cylinders.clear();
+  faces.circles.clear();
+  lw::models::writeCao((dir / "parts" / "round" / "round.cao").string(), round);
+  char load[256];
+  std::snprintf(load, sizeof(load),
+                "load(\"round/round.cao\", t=[%.17g; %.17g; %.17g], "
+                "tu=[%.17g; %.17g; %.17g])\n",
+                T_faces_round.translation().x(), T_faces_round.translation().y(),
+                T_faces_round.translation().z(), tu.x(), tu.y(), tu.z());
+  std::ofstream((dir / "parts" / "faces.cao").string())
+      << "V1\n"
+      << load << lw::models::caoText(faces).substr(3);
+  std::ofstream((dir / "main.cao").string()) << "V1\nload(\"parts/faces.cao\")\n0\n0\n0\n0\n";
+  const std::string flat = (dir / "flat.cao").string();
+  lw::models::writeCao(flat, lw::models::readCao((dir / "main.cao").string()));
+
+  lw::vision::TrackerOptions options;
+  options.features = lw::vision::kEdgeFeature;
+  auto rng = lw::testing::rng();
+  const Eigen::Isometry3d prior = perturbed(seq.truth[0], 0.002, 0.3, rng);
+  lw::vision::ModelTracker included(seq.rig(), (dir / "main.cao").string(), options);
+  lw::vision::ModelTracker flattened(seq.rig(), flat, options);
+  const int frames = std::min<int>(6, static_cast<int>(seq.frames.size()));
+  for (int k = 0; k < frames; ++k) {
+    const auto a =
+        k == 0 ? included.initFromPose(seq.frames[0], prior) : included.track(seq.frames[k]);
+    const auto b =
+        k == 0 ? flattened.initFromPose(seq.frames[0], prior) : flattened.track(seq.frames[k]);
+    ASSERT_EQ(a.status, lw::vision::TrackStatus::kOk) << k;
+    ASSERT_EQ(b.status, lw::vision::TrackStatus::kOk) << k;
+    EXPECT_LE((a.T_frame_obj.translation() - b.T_frame_obj.translation()).norm(), 1e-9) << k;
+    EXPECT_LE(lw::models::rotationDistance(a.T_frame_obj.linear(), b.T_frame_obj.linear()), 1e-9)
+        << k;
+    // And the model is the crossarm: within the sequence's accuracy goal of the truth.
+    EXPECT_LE((a.T_frame_obj.translation() - seq.truth[k].translation()).norm(), 3e-3) << k;
+  }
+  std::filesystem::remove_all(dir);
+}
+
 TEST(ModelTracker, RefusesBadInputWithAClearMessage) {
   Sequence& seq = Sequence::get();
   // A model file that does not parse.

@@ -6,6 +6,8 @@
 #include <linework/models/pose.hpp>
 #include <linework/vision/apriltag.hpp>
 
+#include "cv_pose.hpp"
+
 namespace linework::vision {
 
 bool AprilTagPoseOptions::isValid(std::string* why) const {
@@ -21,12 +23,6 @@ bool AprilTagPoseOptions::isValid(std::string* why) const {
 }
 
 namespace {
-
-Eigen::Isometry3d fromCv(const cv::Mat& rvec, const cv::Mat& tvec) {
-  const Eigen::Vector3d r(rvec.at<double>(0), rvec.at<double>(1), rvec.at<double>(2));
-  const Eigen::Vector3d t(tvec.at<double>(0), tvec.at<double>(1), tvec.at<double>(2));
-  return models::fromRotationVector(t, r);
-}
 
 std::array<Eigen::Vector3d, 4> tagCorners(double s) {
   return {Eigen::Vector3d(-s / 2, -s / 2, 0), Eigen::Vector3d(s / 2, -s / 2, 0),
@@ -61,10 +57,8 @@ AprilTagPose aprilTagPoseFromCorners(int id, const std::array<Eigen::Vector2d, 4
     object.emplace_back(obj[k].x(), obj[k].y(), 0.0);
     image.emplace_back(corners_px[k].x(), corners_px[k].y());
   }
-  const cv::Mat K =
-      (cv::Mat_<double>(3, 3) << camera.fx(), 0, camera.cx(), 0, camera.fy(), camera.cy(), 0, 0, 1);
-  const auto& d = camera.distortion();
-  const cv::Mat D = (cv::Mat_<double>(1, 5) << d.k1, d.k2, d.p1, d.p2, d.k3);
+  const cv::Mat K = detail::cvCameraMatrix(camera);
+  const cv::Mat D = detail::cvDistortion(camera);
   std::vector<cv::Mat> rvecs, tvecs;
   cv::Mat errors;
   const int n = cv::solvePnPGeneric(object, image, K, D, rvecs, tvecs, false,
@@ -75,7 +69,7 @@ AprilTagPose aprilTagPoseFromCorners(int id, const std::array<Eigen::Vector2d, 4
   }
   cv::Mat rvec = rvecs[0].clone(), tvec = tvecs[0].clone();
   cv::solvePnPRefineLM(object, image, K, D, rvec, tvec);
-  const Eigen::Isometry3d T = fromCv(rvec, tvec);
+  const Eigen::Isometry3d T = detail::isometryFromCv(rvec, tvec);
   out.ambiguity = n >= 2 && errors.total() >= 2 && errors.at<double>(1) > 0
                       ? errors.at<double>(0) / errors.at<double>(1)
                       : 0.0;

@@ -146,10 +146,29 @@ void writeRosStereo(const std::string& left_path, const std::string& right_path,
 /// zero extra terms), and camera validation failures.
 RosCameraInfo readRosCameraInfo(const std::string& path);
 
+/// The calibration of a stereo pair from its two camera_infos, the R and P of a
+/// rectified pair (ROS's and OpenCV's convention). With
+/// t_i = (P_i(0,3) / P_i(0,0), P_i(1,3) / P_i(1,1), 0) (the right camera's
+/// P(0,3) = Tx = -fx' B; t_l is 0 in what OpenCV and ROS write),
+///   T_left_right = R_l^T [I | t_l - t_r] R_r    (rotation: the nearest to R_l^T R_r),
+/// i.e. the file comment's T_right_left when t_l = 0. E and F from that rig; the
+/// rectification is the infos' R and P, Q from P. Exact only for the camera_info of a
+/// rectified pair (the two rectified frames parallel), to the digits of P. Used by
+/// readRosStereo and by the ROS bag importer (datasets/rosbag.hpp). Throws
+/// std::invalid_argument:
+///   "the right camera's image size 640x512 differs from the left camera's (640x480)"
+///   "the left camera's projection_matrix has no positive focal length" (or "right")
+///   "no stereo baseline (P(0,3) and P(1,3) are the same in both cameras; the CameraInfo
+///    of a rectified stereo pair is needed for the extrinsics)"
+StereoCalibration rosStereoCalibration(const RosCameraInfo& left, const RosCameraInfo& right);
+
 /// Reads a left/right pair written by writeRosStereo (or by ROS's stereo calibrator)
-/// back into a calibration: the rig as in the file comment; the rectification is the
-/// files' R and P (Q recomputed). Throws models::ParseError as readRosCameraInfo, and
-/// when the image sizes differ or P2 gives no baseline.
+/// back into a calibration with rosStereoCalibration. Throws models::ParseError as
+/// readRosCameraInfo, and, at the right file: "image size WxH differs from the left
+/// camera's (LEFT_FILE: WxH)", "projection_matrix has no positive focal length",
+/// "projection_matrix has P(0,3) = P(1,3) = 0: no baseline (is this the right camera of
+/// a stereo pair?)", or rosStereoCalibration's text (a left P without a positive focal
+/// length, or the same offsets in both P).
 StereoCalibration readRosStereo(const std::string& left_path, const std::string& right_path);
 
 }  // namespace linework::calibration

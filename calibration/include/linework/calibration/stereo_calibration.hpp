@@ -22,6 +22,11 @@
 //
 // 1. cv::calibrateCamera per camera (all views where it sees the target), giving the
 //    initial intrinsics, the board poses (left camera) and each camera's mono RMS.
+// 1b. Stereo chessboards: a view whose right image listed its corners in an order
+//    rotated by a symmetry of the grid (180 deg; also 90/270 for square grids) is
+//    relabelled when the rig it implies disagrees with the other views' rig and the
+//    rotated labels agree (src/grid_symmetry.hpp gives the test); the view is then used
+//    like any other and listed in views_relabelled.
 // 2. Stereo: cv::stereoCalibrate with CALIB_FIX_INTRINSIC on the corners both cameras
 //    see, giving the initial T_right_left.
 // 3. Ceres (Levenberg-Marquardt, dense Schur) refines everything jointly. Pass 1 uses a
@@ -33,6 +38,12 @@
 //    until nothing more is rejected (at most max_rejection_passes); the final solve is
 //    plain least squares on the inliers, so the covariance below is the Gauss-Newton one.
 //    Every rejection is listed (view, camera, id, pixel, residual).
+// 3b. Circle grids, after the first pass: each measured blob centroid is replaced by the
+//    centroid minus its perspective offset from the image of the circle's centre,
+//    computed at the current estimate through the full lens model
+//    (src/circle_centre_bias.hpp), and the problem is re-solved; twice. Residuals,
+//    rejections and the covariance then refer to the corrected measurements (the pixels
+//    listed are the corrected ones).
 //
 // ## Report definitions
 //
@@ -189,6 +200,12 @@ struct CalibrationResult {
   int image_height = 0;
   std::vector<ViewResult> per_view;  ///< Views used.
   std::vector<int> views_rejected;   ///< Whole views rejected as outliers.
+  /// Stereo chessboards: "view: why" for each view whose right image listed its corners
+  /// in a rotated order of the grid and was relabelled (see Method, step 1b).
+  std::vector<std::string> views_relabelled;
+  /// Circle grids: the largest perspective offset of a blob centroid from its circle
+  /// centre's image that step 3b corrected, px (0 for other targets).
+  double circle_centre_offset_max_px = 0.0;
   std::vector<std::string> views_rejected_why;
   std::vector<RejectedCorner> rejected;
   std::vector<CornerResidual> residuals;

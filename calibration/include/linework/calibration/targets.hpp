@@ -40,6 +40,20 @@
 // its board frame as they are (CharucoBoard::chessboardCorners); partly seen boards are
 // fine.
 //
+// Circle grids (OpenCV's cv::findCirclesGrid patterns, black circles on white; the
+// layout of sim/targets.hpp's CircleGridSpec): symmetric, centre (c, r) at (c s, r s, 0);
+// asymmetric, at ((2c + r mod 2) s, r s, 0); id r cols + c, s the centre spacing. The
+// point is the centre of the CIRCLE; a detector measures the centre of the imaged
+// ellipse (the blob's centroid), which is not the image of the circle's centre under
+// perspective: for a circle of radius R at depth Z whose plane is tilted by theta from
+// fronto-parallel, the two differ by f (R / Z)^2 sin(theta) cos(theta) px to first order
+// (the midpoint of the images of the near and far rim points; e.g. f = 1100 px, R = 10
+// mm, Z = 0.6 m, theta = 40 deg: 0.15 px). Stereo calibration corrects it (see
+// stereo_calibration.hpp, step 3b). Symmetric grids are labelled like colour-symmetric
+// chessboards (right-handed, corner 0 nearest the image's bottom-left); asymmetric ones in
+// OpenCV's order, made right-handed by reversing the rows when that keeps the layout
+// (odd row counts), else refused as "not found" with the reason.
+//
 // ## Pixels
 //
 // Linework's convention everywhere: pixel (0, 0) is the centre of the top-left pixel.
@@ -98,20 +112,23 @@ std::vector<AprilTagDetection> detectAprilTags(const models::Image& image,
 // ---------------------------------------------------------------------------
 // Target specifications.
 
-enum class TargetKind { kChessboard, kAprilGrid, kCharuco };
+enum class TargetKind { kChessboard, kAprilGrid, kCharuco, kCircleGrid };
 
 struct TargetSpec {
   TargetKind kind = TargetKind::kChessboard;
   /// Chessboard: inner corners along x and y. AprilGrid: tags along x and y. ChArUco:
-  /// squares along x and y.
+  /// squares along x and y. Circle grid: circles along x (per row) and y.
   int cols = 9;
   int rows = 6;
-  /// Chessboard / ChArUco: square edge. AprilGrid: tag edge (black square). Metres.
+  /// Chessboard / ChArUco: square edge. AprilGrid: tag edge (black square). Circle
+  /// grid: centre spacing (OpenCV's squareSize). Metres.
   double size_m = 0.03;
   /// AprilGrid: gap / tag edge (Kalibr tagSpacing). ChArUco: marker edge in metres.
+  /// Circle grid: circle diameter in metres.
   double spacing = 0.3;
-  int first_id = 0;     ///< AprilGrid: id of the bottom-left tag.
-  int border_bits = 2;  ///< AprilGrid: black border of the tags in bits (Kalibr: 2).
+  bool asymmetric = false;  ///< Circle grid: OpenCV's asymmetric (acircles) layout.
+  int first_id = 0;         ///< AprilGrid: id of the bottom-left tag.
+  int border_bits = 2;      ///< AprilGrid: black border of the tags in bits (Kalibr: 2).
   std::string charuco_dictionary = "DICT_4X4_250";  ///< ChArUco: OpenCV dictionary name.
 
   /// Empty when usable, else why not.
@@ -124,7 +141,8 @@ struct TargetSpec {
 
 /// Parses "chessboard:COLSxROWS:SQUARE_M" (inner corners), "aprilgrid:COLSxROWS:TAG_M:SPACING"
 /// (tags; SPACING = gap / tag edge, Kalibr's tagSpacing) or
-/// "charuco:COLSxROWS:SQUARE_M:MARKER_M[:DICT]" (squares). Throws std::invalid_argument
+/// "charuco:COLSxROWS:SQUARE_M:MARKER_M[:DICT]" (squares) or
+/// "circles:COLSxROWS:SPACING_M:DIAMETER_M[:asymmetric]". Throws std::invalid_argument
 /// quoting the text and saying which field is wrong and what is expected.
 TargetSpec parseTargetSpec(const std::string& text);
 

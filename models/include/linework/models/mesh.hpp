@@ -23,6 +23,17 @@
 //                                                 the circle's plane)
 // Lines starting with '#' are comments. ViSP reads its comments only between records,
 // and text after the numbers of a point record is ignored.
+//
+// Includes (ViSP 3.5's loadCAOModel): right after the header, any number of lines
+//   load("part.cao"[, t=[x; y; z]][, tu=[a; b; c]])
+// each load a part (path relative to the including file's folder, or absolute) whose
+// points are mapped into the including file's frame by T = (translation t in metres,
+// rotation vector tu in radians, or degrees with a "deg" suffix). The including file
+// still needs its own six sections (counts of 0 are fine). readCao flattens a model
+// the way ViSP builds it: depth first, a file's includes before its own primitives,
+// and a file loaded once already anywhere in the model is not loaded again (ViSP
+// skips it with a warning; so a part cannot be instanced twice). An include cycle is
+// an error here (ViSP only warns), naming the load line and the chain of files.
 #pragma once
 
 #include <Eigen/Geometry>
@@ -214,11 +225,14 @@ Mesh toMesh(const CaoModel& cao);
 std::string caoText(const CaoModel& cao);
 /// Writes caoText(cao). Throws std::runtime_error when the file cannot be written.
 void writeCao(const std::string& path, const CaoModel& cao);
-/// Reads a V1 (or V2: the image coordinates after each point are skipped) .cao file.
-/// Errors (bad header, count, index out of range, missing section, load() includes
-/// which are not supported) throw ParseError with file:line.
+/// Reads a V1 (or V2: the image coordinates after each point are skipped) .cao file,
+/// its load(...) includes flattened into one model (see the top of this header).
+/// Errors (bad header, count, index out of range, missing section, a bad load(...)
+/// line, an included file that cannot be opened, an include cycle) throw ParseError
+/// with the file:line where the problem is (inside an included file: that file).
 CaoModel readCao(const std::string& path);
-/// Same on in-memory text; `name` is the file name used in messages.
+/// Same on in-memory text; `name` is the file name used in messages and the folder
+/// that relative includes start from.
 CaoModel parseCao(const std::string& text, const std::string& name);
 
 /// Tracker model of a box of size_m centred on the origin: 8 points and 6 quads, plus

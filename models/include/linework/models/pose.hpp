@@ -65,6 +65,15 @@ std::string toMatrixText(const Eigen::Isometry3d& T, int precision = 17);
 Eigen::Isometry3d parseMatrixText(std::string_view text, std::string_view source = "",
                                   double tolerance = 1e-6);
 
+/// A pose file's text: 16 numbers (parseMatrixText), or 6, a ViSP pose vector
+/// (vpPoseVector, the layout of ViSP's `.0.pos` files): tx ty tz in metres and the
+/// rotation vector theta-u (rad), any spacing. Other counts throw ParseError saying both
+/// forms.
+Eigen::Isometry3d parsePoseText(std::string_view text, std::string_view source = "",
+                                double tolerance = 1e-6);
+/// parsePoseText of a file; ParseError "PATH: cannot open the pose file" when unreadable.
+Eigen::Isometry3d readPoseFile(const std::string& path);
+
 /// The paper's 16-number form (task sheets, Table II): a 4x4 matrix row-major with
 /// the translation in centimetres.
 std::array<double, 16> toPaper16(const Eigen::Isometry3d& T);

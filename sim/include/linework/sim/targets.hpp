@@ -1,7 +1,7 @@
-// Calibration targets with known truth: a chessboard and a Kalibr-style AprilGrid
-// (tag36h11), as texture images, as 3D corner coordinates, along generated sweeps of
-// camera-to-target poses, and rendered by the simulator, so that calibration can be
-// tested against the truth that made the images.
+// Calibration targets with known truth: a chessboard, a Kalibr-style AprilGrid
+// (tag36h11) and OpenCV's circle grids, as texture images, as 3D corner coordinates, along
+// generated sweeps of camera-to-target poses, and rendered by the simulator, so that calibration
+// can be tested against the truth that made the images.
 //
 // ## The target frame (both targets)
 //
@@ -98,6 +98,24 @@ struct AprilGridSpec {
   std::string validate() const;
 };
 
+/// A grid of black circles on white (OpenCV's cv::findCirclesGrid patterns).
+/// Symmetric: cols x rows circles, centre (c, r) at (c, r, 0) * spacing_m, id r cols + c.
+/// Asymmetric (OpenCV's acircles pattern, patternSize (cols, rows)): row r is shifted by
+/// half a period on odd rows, centre (c, r) at ((2 c + r mod 2), r, 0) * spacing_m, id
+/// r cols + c; so neighbours in a row are 2 spacing_m apart, and spacing_m is OpenCV's
+/// squareSize in its sample's object points. The origin is the bottom-left centre.
+struct CircleGridSpec {
+  int cols = 7;
+  int rows = 6;
+  double spacing_m = 0.03;
+  double diameter_m = 0.015;
+  bool asymmetric = false;
+  double margin_m = 0.03;  ///< White border beyond the outermost circles' edges.
+  /// Empty when usable: >= 2 x 2 (asymmetric: >= 2 x 3), sizes > 0, circles that do not
+  /// touch (diameter below the nearest-neighbour distance), margin_m >= 0.
+  std::string validate() const;
+};
+
 /// A corner a detector finds, with its coordinates in the target frame (z = 0).
 struct TargetPoint {
   int id = 0;  ///< As documented in the file comment (chessboard or Kalibr grid id).
@@ -115,6 +133,7 @@ struct TargetGeometry {
 /// Throw std::invalid_argument with validate()'s reason for a bad spec.
 TargetGeometry chessboardGeometry(const ChessboardSpec& spec);
 TargetGeometry aprilGridGeometry(const AprilGridSpec& spec);
+TargetGeometry circleGridGeometry(const CircleGridSpec& spec);
 
 /// One tag of an AprilGrid and its four corners in libapriltag's order (bottom-left,
 /// bottom-right, top-right, top-left, seen from the front), target frame.
@@ -143,6 +162,10 @@ struct TargetTexture {
 /// side). Throw std::invalid_argument for a bad spec or scale.
 TargetTexture chessboardTexture(const ChessboardSpec& spec, double pixels_per_m);
 TargetTexture aprilGridTexture(const AprilGridSpec& spec, double pixels_per_m);
+/// The discs' pixels are covered exactly where a pixel lies wholly inside or outside a
+/// circle, and by 16 x 16 point sampling on the rim (coverage error below 1/256 of a
+/// pixel, symmetric about the centre, so the blob's centroid is unbiased).
+TargetTexture circleGridTexture(const CircleGridSpec& spec, double pixels_per_m);
 
 // ---------------------------------------------------------------------------
 // Sweeps: poses of the target in front of a camera.

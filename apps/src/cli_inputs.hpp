@@ -1,0 +1,20 @@
+// Command-line inputs shared by the subcommands: file globs, output paths, pinhole
+// intrinsics. Bad input throws std::invalid_argument naming the option (exit status 2).
+#pragma once
+
+#include <array>
+#include <string>
+#include <vector>
+
+namespace linework::apps {
+
+/// The files (not folders) that a shell glob matches, sorted. Throws when none match
+/// ("--images 'x/*.png' matches no file (quote the pattern ...)").
+std::vector<std::string> expandGlob(const std::string& pattern, const std::string& option);
+/// Nothing for "" (the option was not given); throws when the path's folder does not
+/// exist or is not writable.
+void checkOutputPath(const std::string& path, const std::string& option);
+/// "fx,fy,cx,cy" in pixels, each finite and fx, fy > 0.
+std::array<double, 4> parseIntrinsics(const std::string& text, const std::string& option);
+
+}  // namespace linework::apps
