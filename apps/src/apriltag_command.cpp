@@ -11,7 +11,7 @@
 // degenerate (the two IPPE poses reproject alike: the pose's tilt may be the other one),
 // the RMS reprojection error, the candidate ratio, and the upper triangle (row by row,
 // 21 values) of the 6x6 covariance of [dt (m); dr (rad)] (tracked.hpp's convention).
-// Written atomically (temporary file and rename). Exit 0 when at least one tag was
+// Written atomically (writeFileAtomically). Exit 0 when at least one tag was
 // found, 1 when none was, 2 for bad input.
 #include <CLI/CLI.hpp>
 #include <cstdio>
@@ -101,13 +101,7 @@ int runAprilTag(const AprilTagArgs& a) {
       csv << "\n";
     }
   }
-  const std::string temp = a.out + ".tmp";
-  {
-    std::ofstream out(temp);
-    out << csv.str();
-    if (!out) throw std::runtime_error(a.out + ": cannot write");
-  }
-  std::filesystem::rename(temp, a.out);
+  writeFileAtomically(a.out, csv.str());
   std::cout << tags << " tag pose(s) in " << images_with_tags << " of " << files.size()
             << " image(s) -> " << a.out << "\n";
   return tags > 0 ? 0 : 1;

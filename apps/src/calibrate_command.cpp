@@ -205,17 +205,7 @@ void writeMonoFile(const std::string& path, const lc::CalibrationResult& r,
   for (int i = 0; i < 9; ++i) S.at<double>(i) = r.camera_results[0].std_dev[i];
   fs_out << "M1" << M << "D1" << D << "rms_px" << r.rms_px << "std_dev_intrinsics1" << S;
   const std::string text = fs_out.releaseAndGetString();
-  const fs::path target(path);
-  const fs::path tmp = target.parent_path() /
-                       ("." + target.filename().string() + ".tmp" + std::to_string(::getpid()));
-  {
-    std::ofstream out(tmp);
-    out << text;
-    if (!out) throw std::runtime_error("cannot write '" + path + "'");
-  }
-  std::error_code ec;
-  fs::rename(tmp, target, ec);
-  if (ec) throw std::runtime_error("cannot write '" + path + "': " + ec.message());
+  writeFileAtomically(path, text);
 }
 
 int runMono(const CalibrateArgs& a) {

@@ -30,6 +30,7 @@
 #include <linework/models/errors.hpp>
 #include <linework/models/pose.hpp>
 
+#include "cli_inputs.hpp"
 #include "command_set.hpp"
 
 namespace linework::apps {
@@ -166,23 +167,6 @@ std::string row(const Eigen::MatrixXd& m) {
   return s + "]";
 }
 
-void writeAtomically(const std::string& path, const std::string& text) {
-  const std::string tmp = path + ".tmp-" + std::to_string(::getpid());
-  {
-    std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
-    out << text;
-    out.flush();
-    if (!out) {
-      std::remove(tmp.c_str());
-      throw std::runtime_error("cannot write '" + path + "'");
-    }
-  }
-  if (std::rename(tmp.c_str(), path.c_str()) != 0) {
-    std::remove(tmp.c_str());
-    throw std::runtime_error("cannot write '" + path + "': rename failed");
-  }
-}
-
 int handEye(const HandEyeArgs& a) {
   lc::HandEyeOptions options;
   if (a.mode == "eye-in-hand") {
@@ -317,7 +301,7 @@ int handEye(const HandEyeArgs& a) {
     }
     o << "}\n";
   }
-  writeAtomically(a.out_file, o.str());
+  writeFileAtomically(a.out_file, o.str());
   std::cout << r.report() << " -> " << a.out_file << "\n";
   return 0;
 }

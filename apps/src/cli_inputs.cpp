@@ -7,6 +7,7 @@
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
+#include <fstream>
 #include <stdexcept>
 
 namespace linework::apps {
@@ -46,6 +47,29 @@ void checkOutputPath(const std::string& path, const std::string& option) {
   if (::access(parent.c_str(), W_OK) != 0)
     throw std::invalid_argument(option + " '" + path + "': folder '" + parent.string() +
                                 "' is not writable");
+}
+
+void writeFileAtomically(const std::string& path, const std::string& text) {
+  const fs::path target(path);
+  const fs::path tmp = target.parent_path() /
+                       ("." + target.filename().string() + ".tmp" + std::to_string(::getpid()));
+  {
+    std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
+    out << text;
+    out.flush();
+    if (!out) {
+      std::error_code ignored;
+      fs::remove(tmp, ignored);
+      throw std::runtime_error("cannot write '" + path + "'");
+    }
+  }
+  std::error_code ec;
+  fs::rename(tmp, target, ec);
+  if (ec) {
+    std::error_code ignored;
+    fs::remove(tmp, ignored);
+    throw std::runtime_error("cannot write '" + path + "': " + ec.message());
+  }
 }
 
 std::array<double, 4> parseIntrinsics(const std::string& text, const std::string& option) {

@@ -24,6 +24,7 @@
 #include <linework/datasets/estimates.hpp>
 #include <linework/datasets/evaluation.hpp>
 
+#include "cli_inputs.hpp"
 #include "command_set.hpp"
 
 namespace linework::apps {
@@ -40,16 +41,6 @@ struct EvalArgs {
   std::string camera;
   bool no_plots = false;
 };
-
-void writeFile(const fs::path& path, const std::string& text) {
-  const fs::path tmp = path.string() + ".tmp";
-  {
-    std::ofstream out(tmp, std::ios::binary);
-    out << text;
-    if (!out) throw std::runtime_error(path.string() + ": cannot write");
-  }
-  fs::rename(tmp, path);
-}
 
 std::string quotedForGnuplot(const fs::path& p) {
   std::string s = "'";
@@ -125,7 +116,7 @@ std::vector<std::string> plot(const datasets::Evaluation& ev, const fs::path& ou
     written.push_back("point_errors.png");
   }
   if (written.empty()) return written;
-  writeFile(script, gp.str());
+  writeFileAtomically(script.string(), gp.str());
   if (!haveGnuplot()) {
     std::cerr << "warning: gnuplot is not installed: no plots (the script is " << script << ")\n";
     return {};
@@ -150,16 +141,16 @@ int runEval(const EvalArgs& args) {
           << e.rotation_deg << ',' << e.translation_error_m.x() << ',' << e.translation_error_m.y()
           << ',' << e.translation_error_m.z() << '\n';
     }
-    writeFile(out / "pose_errors.csv", csv.str());
+    writeFileAtomically((out / "pose_errors.csv").string(), csv.str());
     std::ostringstream pts;
     pts.precision(10);
     pts << "frame,name,error_mm,nees\n";
     for (const auto& e : ev.points.per_point) {
       pts << e.frame << ',' << e.name << ',' << e.error_mm << ',' << e.nees << '\n';
     }
-    writeFile(out / "point_errors.csv", pts.str());
+    writeFileAtomically((out / "point_errors.csv").string(), pts.str());
   }
-  writeFile(out / "report.json", ev.toJson(args.dataset, args.estimates));
+  writeFileAtomically((out / "report.json").string(), ev.toJson(args.dataset, args.estimates));
   std::cout << ev.report();
   const std::vector<std::string> plots = args.no_plots ? std::vector<std::string>{} : plot(ev, out);
   std::cout << "report: " << (out / "report.json").string();

@@ -365,13 +365,7 @@ int runTrack(const TrackArgs& args) {
   if (tty) std::fprintf(stderr, "\n");
   const bool stopped_by_signal = stop && stop->requested();
   stop.reset();
-  const std::string temp = args.out + ".tmp";
-  {
-    std::ofstream file(temp);
-    file << csv.str();
-    if (!file) throw std::runtime_error(args.out + ": cannot write");
-  }
-  std::filesystem::rename(temp, args.out);
+  writeFileAtomically(args.out, csv.str());
   if (grabbed == models::DeviceStatus::kFault) {
     std::cerr << "linework track: " << live_camera->lastError() << " (the " << total
               << " frames tracked before are in " << args.out << ")\n";
