@@ -104,6 +104,7 @@ endif()
 
 # Modules, in dependency order (DESIGN.md section 3).
 add_subdirectory(models)
+add_subdirectory(report)
 add_subdirectory(calibration)
 add_subdirectory(vision)
 add_subdirectory(datasets)

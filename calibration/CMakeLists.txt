@@ -6,6 +6,7 @@ linework_add_module(calibration
     src/calibration_file.cpp
     # targets, mono and stereo calibration, report
     src/targets.cpp
+    src/target_probe.cpp
     src/stereo_calibration.cpp
     src/grid_symmetry.cpp
     src/circle_centre_bias.cpp
@@ -16,7 +17,8 @@ linework_add_module(calibration
     src/camera_export.cpp
     src/visp_bridge.cpp
   PUBLIC_DEPS linework::models
-  PRIVATE_DEPS opencv_core opencv_calib3d opencv_imgproc opencv_imgcodecs opencv_aruco Ceres::ceres
+  PRIVATE_DEPS opencv_core opencv_calib3d opencv_imgproc opencv_imgcodecs opencv_features2d
+               opencv_aruco Ceres::ceres
                nlohmann_json::nlohmann_json
                apriltag::apriltag ${VISP_LIBRARIES} yaml-cpp)
 target_include_directories(linework_calibration SYSTEM PRIVATE ${VISP_INCLUDE_DIRS})

@@ -5,6 +5,7 @@ linework_add_module(cameras
   SOURCES
     src/camera_config.cpp
     src/stamp_pairer.cpp
+    src/pixel_format.cpp
     src/aravis_stereo_camera.cpp
     src/opencv_stereo_camera.cpp
     src/live_stereo_camera.cpp

@@ -8,6 +8,10 @@ linework_add_module(datasets
     src/estimates.cpp
     src/recorder.cpp
     src/evaluation.cpp
+    src/evaluation_stats.cpp
+    src/relative_pose_error.cpp
+    src/trajectory_alignment.cpp
+    src/nees_band.cpp
     src/import.cpp
     src/import_util.cpp
     src/replay_hardware.cpp
@@ -18,6 +22,9 @@ linework_add_module(datasets
   PRIVATE_DEPS linework::calibration yaml-cpp opencv_core opencv_imgcodecs opencv_imgproc
                linework_rosbag)
 target_include_directories(linework_datasets PRIVATE ${PROJECT_SOURCE_DIR}/models/src)
+# Boost.Math (header-only): the chi-square quantiles of the NEES band (src/nees_band.cpp).
+find_package(Boost 1.74 REQUIRED)
+target_include_directories(linework_datasets SYSTEM PRIVATE ${Boost_INCLUDE_DIRS})
 # The ROS 1 message headers are not valid C++20 (std::allocator<void>::rebind): the file that
 # includes them is compiled as C++17 (see src/rosbag_bridge.hpp).
 set_source_files_properties(src/rosbag_bridge.cpp PROPERTIES COMPILE_OPTIONS "-std=c++17")

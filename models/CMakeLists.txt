@@ -15,5 +15,7 @@ linework_add_module(models
     src/hardware.cpp
     src/number_text.cpp
     src/log.cpp
+    src/atomic_file.cpp
+    src/markup_text.cpp
   PUBLIC_DEPS Eigen3::Eigen
   PRIVATE_DEPS yaml-cpp orocos-kdl assimp::assimp spdlog::spdlog)

@@ -15,6 +15,8 @@ packages=(
   # calibration/ and vision/: OpenCV primitives, Ceres refinement, ViSP tracker and
   # servo, PCL point clouds
   libopencv-dev libceres-dev libvisp-dev libpcl-dev
+  # tests/calibration: ViSP's real circle-grid photographs (ViSP-images/calibration)
+  visp-images-data
   # sim/: MuJoCo physics, headless OpenGL through EGL (Mesa llvmpipe without a GPU),
   # AprilTag bitmaps for calibration targets
   libmujoco-dev libegl-dev libegl-mesa0 libgl1-mesa-dri libgl-dev libopengl-dev libapriltag-dev
@@ -26,9 +28,16 @@ packages=(
   libaravis-dev aravis-tools
   # apps/, logging, report plots
   libcli11-dev libspdlog-dev libfmt-dev nlohmann-json3-dev gnuplot-nox
+  # apps/: `linework calibrate target` writes PDFs through cairo; its tests rasterise them
+  # with pdftoppm and read their page size with pdfinfo (poppler-utils)
+  libcairo2-dev poppler-utils
   graphviz  # docs/: scripts/make-architecture.sh renders docs/architecture.dot
   # datasets/: ROS 1 bag import and export (rosbag_storage and the message headers)
   librosbag-dev libsensor-msgs-dev libgeometry-msgs-dev
+  libboost-dev  # datasets/: Boost.Math chi-square quantiles (linework eval's NEES band)
+  # tests/apps/html_report_browser_test: the report.html pages opened in headless Chromium
+  # (fonts-liberation: its default sans-serif, a recommends of chromium that apt skips here)
+  chromium fonts-liberation
 )
 
 if [ "$(id -u)" -eq 0 ]; then

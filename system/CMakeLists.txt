@@ -19,8 +19,10 @@ linework_add_module(system
     src/report.cpp
     src/config.cpp
     src/run.cpp
+    src/run_report_page.cpp
     src/scenario.cpp
     src/pictures.cpp
   PUBLIC_DEPS linework::models linework::tasks linework::agents
   PRIVATE_DEPS linework::servo linework::vision linework::calibration linework::datasets
+               linework::report
                yaml-cpp nlohmann_json::nlohmann_json opencv_core opencv_imgproc opencv_imgcodecs)

@@ -4,6 +4,8 @@ linework_add_test(models_camera_test SOURCES models/camera_test.cpp DEPS linewor
 linework_add_test(models_robot_test SOURCES models/robot_test.cpp DEPS linework::models LABELS models)
 linework_add_test(models_environment_test SOURCES models/environment_test.cpp DEPS linework::models LABELS models)
 linework_add_test(models_mesh_test SOURCES models/mesh_test.cpp DEPS linework::models LABELS models)
+linework_add_test(models_number_text_test SOURCES models/number_text_test.cpp DEPS linework::models LABELS models)
+linework_add_test(models_markup_text_test SOURCES models/markup_text_test.cpp DEPS linework::models LABELS models)
 linework_add_test(calibration_file_test SOURCES calibration/calibration_file_test.cpp
                   DEPS linework::calibration LABELS calibration)
 linework_add_test(agents_message_test SOURCES agents/message_test.cpp DEPS linework::agents LABELS agents)
@@ -15,11 +17,17 @@ linework_add_test(apps_track_cli_test SOURCES apps/track_cli_test.cpp DEPS linew
                   LABELS apps RUNS_CLI)
 linework_add_test(apps_calibrate_cli_test SOURCES apps/calibrate_cli_test.cpp
                   DEPS linework::calibration linework::sim nlohmann_json::nlohmann_json LABELS apps RUNS_CLI)
+linework_add_test(apps_dataset_synth_target_cli_test SOURCES apps/dataset_synth_target_cli_test.cpp
+                  DEPS linework::calibration linework::datasets LABELS apps RUNS_CLI)
+linework_add_test(apps_calibrate_target_cli_test SOURCES apps/calibrate_target_cli_test.cpp
+                  DEPS linework::calibration LABELS apps RUNS_CLI)
 linework_add_test(sim_world_test SOURCES sim/world_test.cpp DEPS linework::sim LABELS sim)
 linework_add_test(sim_render_test SOURCES sim/render_test.cpp DEPS linework::sim LABELS sim)
 linework_add_test(sim_perturbation_test SOURCES sim/perturbation_test.cpp DEPS linework::sim LABELS sim)
 linework_add_test(sim_targets_test SOURCES sim/targets_test.cpp DEPS linework::sim linework::calibration
                   LABELS sim)
+linework_add_test(sim_target_background_test SOURCES sim/target_background_test.cpp
+                  DEPS linework::sim linework::calibration LABELS sim)
 linework_add_test(datasets_dataset_test SOURCES datasets/dataset_test.cpp DEPS linework::datasets
                   LABELS datasets)
 linework_add_test(sim_synth_test SOURCES sim/synth_test.cpp DEPS linework::sim linework::datasets
@@ -40,6 +48,9 @@ linework_add_test(calibration_targets_test SOURCES calibration/targets_test.cpp
                   DEPS linework::calibration linework::sim opencv_core opencv_aruco LABELS calibration)
 linework_add_test(calibration_stereo_test SOURCES calibration/stereo_calibration_test.cpp
                   DEPS linework::calibration linework::sim LABELS calibration)
+# ViSP's real circle-grid photographs (Debian visp-images-data) against cv::calibrateCamera.
+linework_add_test(calibration_visp_circle_grid_test SOURCES calibration/visp_circle_grid_test.cpp
+                  DEPS linework::calibration opencv_core opencv_calib3d LABELS calibration)
 linework_add_test(calibration_hand_eye_test SOURCES calibration/hand_eye_test.cpp
                   DEPS linework::calibration linework::sim LABELS calibration)
 linework_add_test(calibration_export_test SOURCES calibration/camera_export_test.cpp
@@ -90,6 +101,13 @@ linework_add_test(servo_move_vf_error_test SOURCES servo/move_vf_error_test.cpp
 linework_add_test(servo_move_vf_test SOURCES servo/move_vf_test.cpp
                   DEPS linework::servo linework::sim linework::calibration LABELS servo)
 linework_add_test(apps_tune_vf_cli_test SOURCES apps/tune_vf_cli_test.cpp LABELS apps RUNS_CLI)
+# The ranking, intervals and warnings of `linework tune-vf` (apps/src/gain_ranking.cpp) and
+# its MoveVF phase split (apps/src/movevf_phases.cpp), without simulations.
+linework_add_test(apps_gain_ranking_test
+                  SOURCES apps/gain_ranking_test.cpp ${PROJECT_SOURCE_DIR}/apps/src/gain_ranking.cpp
+                          ${PROJECT_SOURCE_DIR}/apps/src/movevf_phases.cpp
+                  LABELS apps)
+target_include_directories(apps_gain_ranking_test PRIVATE ${PROJECT_SOURCE_DIR}/apps/src)
 
 linework_add_test(servo_move_fc_test SOURCES servo/move_fc_test.cpp
                   DEPS linework::servo linework::sim LABELS servo)
@@ -99,6 +117,8 @@ linework_add_test(servo_move_fc_test SOURCES servo/move_fc_test.cpp
 linework_add_test(datasets_recorder_test SOURCES datasets/recorder_test.cpp
                   DEPS linework::datasets LABELS datasets)
 linework_add_test(datasets_evaluation_test SOURCES datasets/evaluation_test.cpp
+                  DEPS linework::datasets LABELS datasets)
+linework_add_test(datasets_trajectory_metrics_test SOURCES datasets/trajectory_metrics_test.cpp
                   DEPS linework::datasets LABELS datasets)
 linework_add_test(datasets_import_test SOURCES datasets/import_test.cpp
                   DEPS linework::datasets linework::calibration opencv_core opencv_imgcodecs
@@ -127,6 +147,14 @@ linework_add_test(system_agents_test SOURCES system/agents_test.cpp
 linework_add_test(apps_run_cli_test SOURCES apps/run_cli_test.cpp
                   DEPS linework::system linework::sim_system linework::agents linework::datasets nlohmann_json::nlohmann_json
                   LABELS system apps RUNS_CLI)
+# report.html (report/): the page writer, and the pages of `linework eval` and `linework run`
+# opened in headless Chromium (scripts/install-deps.sh installs it; without it they fail).
+linework_add_test(models_atomic_file_test SOURCES models/atomic_file_test.cpp
+                  DEPS linework::models LABELS models)
+linework_add_test(report_html_page_test SOURCES report/html_page_test.cpp
+                  DEPS linework::report yaml-cpp LABELS report)
+linework_add_test(apps_html_report_browser_test SOURCES apps/html_report_browser_test.cpp
+                  DEPS linework::report opencv_core opencv_imgcodecs LABELS apps report RUNS_CLI)
 
 # Vision (pose refinement, helper trk): the crossarm's pose refined on one rendered stereo pair
 # from the Environment DB prior, seeded default perturbations; refusals; findHole with it.
@@ -145,6 +173,8 @@ linework_add_test(cameras_camera_config_test SOURCES cameras/camera_config_test.
                   DEPS linework::cameras linework::models LABELS cameras)
 linework_add_test(cameras_stamp_pairer_test SOURCES cameras/stamp_pairer_test.cpp
                   DEPS linework::cameras LABELS cameras)
+linework_add_test(cameras_pixel_format_test SOURCES cameras/pixel_format_test.cpp
+                  DEPS linework::cameras LABELS cameras)
 linework_add_test(cameras_aravis_stereo_camera_test SOURCES cameras/aravis_stereo_camera_test.cpp
                   DEPS linework::cameras LABELS cameras)
 linework_add_test(cameras_opencv_stereo_camera_test SOURCES cameras/opencv_stereo_camera_test.cpp
@@ -159,3 +189,9 @@ target_include_directories(apps_view_selection_test PRIVATE ${PROJECT_SOURCE_DIR
 # `linework track --cameras` on the Fake pair (frames read, every one lost).
 linework_add_test(apps_track_cameras_cli_test SOURCES apps/track_cameras_cli_test.cpp
                   LABELS apps cameras RUNS_CLI)
+# A rendered boom slew: no frame far off the truth is marked ok (synth, replay, eval).
+linework_add_test(apps_replay_slew_cli_test SOURCES apps/replay_slew_cli_test.cpp
+                  LABELS apps RUNS_CLI)
+# `linework replay --cameras` on the Fake pair (a finished run folder of lost frames).
+linework_add_test(apps_replay_cameras_cli_test SOURCES apps/replay_cameras_cli_test.cpp
+                  DEPS linework::datasets LABELS apps cameras RUNS_CLI)

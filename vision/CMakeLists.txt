@@ -14,6 +14,7 @@ linework_add_module(vision
     src/tracker.cpp
     src/tracker_visp.cpp
     src/tracker_model.cpp
+    src/visp_output.cpp
     src/pose_refinement.cpp
     # model registered to the stereo point cloud (tracker initialisation)
     src/cloud_registration.cpp

@@ -1,7 +1,9 @@
-// `linework calibrate mono` and `linework calibrate stereo`: glob the images, detect the
+// `linework calibrate mono` and `linework calibrate stereo`: glob the images, check that
+// the first views show the target (else stop at once, saying what they show), detect the
 // target (cached), calibrate (calibration/stereo_calibration.hpp), write the calibration
-// file, report.json and PNG plots. Bad input (no file, unreadable image, board never
-// found, unequal counts, image size changing) throws std::invalid_argument before anything
+// file, report.json, PNG plots and report.html beside report.json (their folders made when
+// missing). Bad input (no file, unreadable image, board never found, unequal counts, image
+// size changing, a --report ending in .html) throws std::invalid_argument before anything
 // is written; main() turns it into exit status 2.
 #include <unistd.h>
 
@@ -20,10 +22,14 @@
 #include <linework/calibration/calibration_file.hpp>
 #include <linework/calibration/calibration_report.hpp>
 #include <linework/calibration/stereo_calibration.hpp>
+#include <linework/calibration/target_probe.hpp>
 #include <linework/calibration/targets.hpp>
 
+#include "calibration_report_page.hpp"
+#include "calibration_target_command.hpp"
 #include "cli_inputs.hpp"
 #include "command_set.hpp"
+#include "output_folders.hpp"
 
 namespace linework::apps {
 
@@ -31,6 +37,10 @@ namespace {
 
 namespace fs = std::filesystem;
 namespace lc = linework::calibration;
+
+/// `calibrate mono|stereo` stop before detecting the whole set when none of the first
+/// this many views shows the board (calibration/target_probe.hpp).
+constexpr int kEarlyCheckViews = 5;
 
 struct CalibrateArgs {
   std::string left_glob, right_glob, images_glob;
@@ -117,22 +127,42 @@ void printSummary(const lc::CalibrationResult& r, const lc::ReportContext& ctx) 
   for (const auto& w : r.warnings) std::printf("warning: %s\n", w.c_str());
 }
 
+/// The page beside --report: its name with ".html" for ".json" (R/report.json:
+/// R/report.html); empty without --report.
+std::string pagePath(const CalibrateArgs& a) {
+  return a.report.empty() ? std::string() : fs::path(a.report).replace_extension(".html").string();
+}
+
+/// A --report named *.html would be overwritten by its own page.
+void checkReportName(const CalibrateArgs& a) {
+  if (fs::path(a.report).extension() == ".html")
+    throw std::invalid_argument("--report '" + a.report +
+                                "' ends in .html: that is the page written beside "
+                                "report.json; give the report a .json name");
+}
+
+/// report.json, the plots, then report.html (pagePath) embedding them.
 void writeOutputs(const CalibrateArgs& a, const lc::CalibrationResult& r,
                   const lc::ReportContext& ctx) {
+  createOutputFolders(a.report);
   if (!a.report.empty()) lc::writeCalibrationReport(a.report, r, ctx);
+  std::vector<fs::path> plots;
   if (!a.plots.empty()) {
     std::error_code ec;
     fs::create_directories(a.plots, ec);
-    lc::writeResidualPlot((fs::path(a.plots) / "residuals.png").string(), r);
-    lc::writeCoveragePlot((fs::path(a.plots) / "coverage.png").string(), r);
+    plots = {fs::path(a.plots) / "residuals.png", fs::path(a.plots) / "coverage.png"};
+    lc::writeResidualPlot(plots[0].string(), r);
+    lc::writeCoveragePlot(plots[1].string(), r);
   }
+  if (!a.report.empty()) writeCalibrationPage(pagePath(a), r, ctx, plots);
 }
 
 int runStereo(const CalibrateArgs& a) {
   const lc::TargetSpec target = lc::parseTargetSpec(a.board);
   const lc::CalibrationOptions opt = options(a);
-  checkOutputPath(a.out, "--out");
-  checkOutputPath(a.report, "--report");
+  checkCreatableOutputPath(a.out, "--out");
+  checkCreatableOutputPath(a.report, "--report");
+  checkReportName(a);
   const auto left = expandGlob(a.left_glob, "--left");
   const auto right = expandGlob(a.right_glob, "--right");
   if (left.size() != right.size())
@@ -143,6 +173,7 @@ int runStereo(const CalibrateArgs& a) {
   lc::DetectionCache cache(a.cache);
   lc::DetectOptions det;
   det.sector_based = a.sector;
+  lc::requireTargetInFirstViews(left, target, cache, det, kEarlyCheckViews);
   std::vector<lc::CalibrationView> views;
   lc::ReportContext ctx;
   ctx.target = target.toString();
@@ -185,10 +216,12 @@ int runStereo(const CalibrateArgs& a) {
   wo.comment = "Stereo calibration by linework calibrate stereo, target " + target.toString() +
                ", " + std::to_string(r.per_view.size()) + " pairs, rms " +
                std::to_string(r.rms_px) + " px";
+  createOutputFolders(a.out);
   lc::writeStereoCalibration(a.out, r.toStereoCalibration(), wo);
   writeOutputs(a, r, ctx);
   printSummary(r, ctx);
-  std::printf("wrote %s%s%s\n", a.out.c_str(), a.report.empty() ? "" : (", " + a.report).c_str(),
+  std::printf("wrote %s%s%s\n", a.out.c_str(),
+              a.report.empty() ? "" : (", " + a.report + ", " + pagePath(a)).c_str(),
               a.plots.empty() ? "" : (", " + a.plots + "/{residuals,coverage}.png").c_str());
   return 0;
 }
@@ -211,12 +244,14 @@ void writeMonoFile(const std::string& path, const lc::CalibrationResult& r,
 int runMono(const CalibrateArgs& a) {
   const lc::TargetSpec target = lc::parseTargetSpec(a.board);
   const lc::CalibrationOptions opt = options(a);
-  checkOutputPath(a.out, "--out");
-  checkOutputPath(a.report, "--report");
+  checkCreatableOutputPath(a.out, "--out");
+  checkCreatableOutputPath(a.report, "--report");
+  checkReportName(a);
   const auto files = expandGlob(a.images_glob, "--images");
   lc::DetectionCache cache(a.cache);
   lc::DetectOptions det;
   det.sector_based = a.sector;
+  lc::requireTargetInFirstViews(files, target, cache, det, kEarlyCheckViews);
   std::vector<lc::CalibrationView> views;
   lc::ReportContext ctx;
   ctx.target = target.toString();
@@ -247,12 +282,14 @@ int runMono(const CalibrateArgs& a) {
     std::cerr << "linework: calibration failed: " << r.summary.report() << "\n";
     return 1;
   }
+  createOutputFolders(a.out);
   writeMonoFile(a.out, r,
                 "Camera calibration by linework calibrate mono, target " + target.toString() +
                     "; M1 = [fx 0 cx; 0 fy cy; 0 0 1] px, D1 = [k1 k2 p1 p2 k3]");
   writeOutputs(a, r, ctx);
   printSummary(r, ctx);
-  std::printf("wrote %s\n", a.out.c_str());
+  std::printf("wrote %s%s\n", a.out.c_str(),
+              a.report.empty() ? "" : (", " + a.report + ", " + pagePath(a)).c_str());
   return 0;
 }
 
@@ -265,7 +302,7 @@ void addCommon(CLI::App* cmd, CalibrateArgs& a) {
       ->required();
   cmd->add_option("--out", a.out, "Calibration file to write (OpenCV FileStorage YAML)")
       ->required();
-  cmd->add_option("--report", a.report, "report.json to write");
+  cmd->add_option("--report", a.report, "report.json to write; report.html is written beside it");
   cmd->add_option("--plots", a.plots, "Folder for residuals.png and coverage.png");
   cmd->add_option("--cache", a.cache, "Folder caching the detections per image");
   cmd->add_flag("--sector", a.sector, "Chessboard: OpenCV's sector-based detector");
@@ -295,6 +332,8 @@ void addCalibrateCommands(CLI::App& calibrate, CommandSet& commands) {
       ->required();
   addCommon(mono, mono_args);
   commands.add(mono, [] { return runMono(mono_args); });
+
+  addCalibrationTargetCommand(calibrate, commands);
 }
 
 }  // namespace linework::apps

@@ -84,10 +84,11 @@ int runCapture(const CaptureArgs& args) {
   options.has_tool_pose = false;
   options.overwrite = args.overwrite;
   datasets::Recorder recorder(args.out, options);
-  std::cout << "linework capture: " << camera->description() << " -> " << args.out << "\n";
-
+  // Ctrl-C stops the capture cleanly from here on; the first line says it has begun.
   std::optional<StopOnSignal> stop;
   stop.emplace();
+  std::cout << "linework capture: " << camera->description() << " -> " << args.out << "\n"
+            << std::flush;
 
   using Clock = std::chrono::steady_clock;
   const Clock::time_point start = Clock::now();

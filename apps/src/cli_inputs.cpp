@@ -10,6 +10,8 @@
 #include <fstream>
 #include <stdexcept>
 
+#include <linework/models/atomic_file.hpp>
+
 namespace linework::apps {
 
 namespace fs = std::filesystem;
@@ -50,26 +52,7 @@ void checkOutputPath(const std::string& path, const std::string& option) {
 }
 
 void writeFileAtomically(const std::string& path, const std::string& text) {
-  const fs::path target(path);
-  const fs::path tmp = target.parent_path() /
-                       ("." + target.filename().string() + ".tmp" + std::to_string(::getpid()));
-  {
-    std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
-    out << text;
-    out.flush();
-    if (!out) {
-      std::error_code ignored;
-      fs::remove(tmp, ignored);
-      throw std::runtime_error("cannot write '" + path + "'");
-    }
-  }
-  std::error_code ec;
-  fs::rename(tmp, target, ec);
-  if (ec) {
-    std::error_code ignored;
-    fs::remove(tmp, ignored);
-    throw std::runtime_error("cannot write '" + path + "': " + ec.message());
-  }
+  models::writeFileAtomically(path, text);
 }
 
 std::array<double, 4> parseIntrinsics(const std::string& text, const std::string& option) {

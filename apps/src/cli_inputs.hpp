@@ -18,6 +18,7 @@ void checkOutputPath(const std::string& path, const std::string& option);
 /// Writes `text` to a temporary file beside `path` and renames it over `path`, so readers
 /// see the old file or the new one, never a part. Throws std::runtime_error
 /// "cannot write 'PATH'[: why]" (the temporary file removed) when either step fails.
+/// (models::writeFileAtomically, models/atomic_file.hpp.)
 void writeFileAtomically(const std::string& path, const std::string& text);
 /// "fx,fy,cx,cy" in pixels, each finite and fx, fy > 0.
 std::array<double, 4> parseIntrinsics(const std::string& text, const std::string& option);

@@ -56,8 +56,12 @@ struct SynthArgs {
   bool depth = false;
   bool overwrite = false;
   std::uint64_t seed = 1;
+  std::string target;    ///< --target SPEC: a calibration sweep of this target instead
+  int views = 30;        ///< --views N of it
+  std::string rig_file;  ///< --rig: the rig rendering it ("": the robot's stereo.yaml)
 };
-/// `linework dataset synth`: simulate, render and write a dataset with ground truth.
+/// `linework dataset synth`: simulate, render and write a dataset with ground truth; with
+/// --target, a stereo calibration sweep of a target with the true rig beside it.
 int datasetSynth(const SynthArgs& args);
 
 /// `linework dataset show DIR`: validate a dataset and summarise it.

@@ -1,31 +1,207 @@
 #include <CLI/CLI.hpp>
+#include <algorithm>
 #include <array>
+#include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <iostream>
 #include <memory>
+#include <random>
+#include <sstream>
 #include <stdexcept>
 #include <string>
+#include <tuple>
 #include <vector>
 
 #include <linework/calibration/calibration_file.hpp>
+#include <linework/calibration/targets.hpp>
 #include <linework/datasets/dataset.hpp>
 #include <linework/datasets/import.hpp>
 #include <linework/datasets/rosbag.hpp>
 #include <linework/models/environment.hpp>
+#include <linework/models/errors.hpp>
 #include <linework/models/robot.hpp>
 #include <linework/sim/synth.hpp>
+#include <linework/sim/targets.hpp>
 
 #include "cli_inputs.hpp"
 #include "command_set.hpp"
 #include "commands.hpp"
+#include "sim_target.hpp"
 
 namespace linework::apps {
 
-int datasetSynth(const SynthArgs& args) {
-  if (args.trajectory_file.empty() == args.sweep.empty()) {
-    throw std::invalid_argument("give exactly one of --trajectory FILE and --sweep NAME");
+namespace {
+
+// `dataset synth --target SPEC --views N`: a stereo calibration sweep of the target, as
+// the simulator renders it (sim/targets.hpp), seen by the true rig (--rig or the robot's
+// stereo.yaml), written as a dataset (left/, right/, frames.csv at --rate, ground truth:
+// stereo_left and stereo_right in the target's frame, which is the dataset's world) with
+// no calibration of its own, and the true rig in OUT/true_stereo.yaml.
+//
+// The sweep: sim::generateSweep's poses of the target in front of the left camera (its
+// default distances, tilts and image regions; views x 50 drawn), keeping those where the
+// right camera sees the whole board too (4 px inside), taken from the regions in turn.
+
+constexpr double kTargetBorderPx = 4.0;
+/// A mid-gray background (sim::TargetRenderOptions::background_gray says why not black).
+constexpr int kBackgroundGray = 110;
+constexpr int kSweepDrawsPerView = 50;  ///< Left-camera poses drawn per view, at most.
+
+void refuseNonEmptyOut(const std::string& out, bool overwrite) {
+  namespace fs = std::filesystem;
+  std::error_code ec;
+  if (overwrite || !fs::exists(out, ec)) return;
+  if (!fs::is_directory(out, ec))
+    throw std::invalid_argument("--out '" + out + "' is a file, not a folder");
+  if (!fs::is_empty(out, ec))
+    throw std::invalid_argument("--out '" + out +
+                                "' exists and is not empty (give --overwrite to replace the "
+                                "dataset in it)");
+}
+
+std::vector<sim::SweepPose> stereoSweep(const SimTarget& target, const models::StereoRig& rig,
+                                        int views, std::uint64_t seed) {
+  sim::SweepOptions o;
+  // Depths at which the board's longer side spans 75 % and 45 % of the image's smaller
+  // side (the sweep's default far end, 35 %, gives a 9x6 board of 40 mm
+  // of ~10 px at 640 x 480, which the classic detector misses at the sweep's tilts).
+  const double f_px = std::min(rig.left.intrinsics()[0], rig.left.intrinsics()[1]);
+  const double side_px = std::min(rig.left.width(), rig.left.height());
+  const double board_m =
+      std::max(target.geometry.board.width_m(), target.geometry.board.height_m());
+  o.min_distance_m = f_px * board_m / (0.75 * side_px);
+  o.max_distance_m = f_px * board_m / (0.45 * side_px);
+  o.count = views * kSweepDrawsPerView;
+  o.seed = seed;
+  o.border_px = kTargetBorderPx;
+  const sim::SweepSummary sweep = sim::generateSweep(target.geometry, rig.left, o);
+  const Eigen::Isometry3d T_right_left = rig.T_right_left();
+  // The poses both cameras see, by the left image region of the board's centre; then
+  // taken from the regions in turn, so that the regions the stereo overlap favours do
+  // not crowd out the others.
+  std::vector<std::vector<sim::SweepPose>> by_region(
+      static_cast<size_t>(o.grid_cols * o.grid_rows));
+  size_t seen = 0;
+  for (const sim::SweepPose& p : sweep.poses) {
+    if (sim::targetInView(target.geometry, rig.right, T_right_left * p.T_cam_target,
+                          kTargetBorderPx)) {
+      by_region[static_cast<size_t>(p.region)].push_back(p);
+      ++seen;
+    }
   }
+  std::vector<sim::SweepPose> kept;
+  for (size_t round = 0; seen >= static_cast<size_t>(views) && kept.size() < seen; ++round) {
+    for (const auto& region : by_region) {
+      if (round < region.size()) kept.push_back(region[round]);
+      if (static_cast<int>(kept.size()) == views) return kept;
+    }
+  }
+  throw std::invalid_argument(
+      "--target " + target.spec.toString() + ": only " + std::to_string(seen) + " of " +
+      std::to_string(sweep.poses.size()) + " poses drawn for the left camera (" + sweep.message +
+      ") show the whole board in the right camera too, fewer than --views " +
+      std::to_string(views) + ": use a smaller target or fewer views");
+}
+
+void addNoise(models::Image& image, double sigma_dn, std::mt19937_64& rng) {
+  if (!(sigma_dn > 0)) return;
+  std::normal_distribution<double> noise(0.0, sigma_dn);
+  for (std::uint8_t& v : image.data)
+    v = static_cast<std::uint8_t>(std::clamp(std::lround(v + noise(rng)), 0L, 255L));
+}
+
+std::string noiseText(double sigma_dn) {
+  std::ostringstream o;
+  o << sigma_dn;
+  return o.str();
+}
+
+int datasetSynthTarget(const SynthArgs& args) {
+  namespace fs = std::filesystem;
+  const calibration::TargetSpec spec = calibration::parseTargetSpec(args.target);
+  if (args.views < 1)
+    throw std::invalid_argument("--views must be at least 1, got " + std::to_string(args.views));
+  if (!args.perturbation_file.empty() || args.depth)
+    throw std::invalid_argument("--perturb and --depth are for robot sweeps, not --target");
+  refuseNonEmptyOut(args.out_dir, args.overwrite);
+  const SimTarget target = simTarget(spec, true, "dataset synth --target");
+  std::string rig_file = args.rig_file;
+  if (rig_file.empty()) {
+    const models::RobotModel robot = models::loadRobot(args.robot_file);
+    if (!robot.stereo)
+      throw models::ParseError({args.robot_file, 0, 0}, "the robot has no stereo pair to render");
+    rig_file = robot.stereo->calibration_path;
+  }
+  const models::StereoRig rig = calibration::readStereoCalibration(rig_file).rig;
+  const std::vector<sim::SweepPose> poses = stereoSweep(target, rig, args.views, args.seed);
+
+  // Texture: 2048 px along the board's longer side (finer than the image at the sweep's
+  // nearest distance, where the board spans 75 % of the image's smaller side).
+  const double longer_m =
+      std::max(target.geometry.board.width_m(), target.geometry.board.height_m());
+  sim::TargetRenderOptions ro;
+  ro.background_gray = kBackgroundGray;
+  sim::TargetRenderer renderer(target.texture(2048.0 / longer_m), ro);
+
+  datasets::DatasetInfo info;
+  fs::path leaf = fs::path(args.out_dir).lexically_normal();
+  if (leaf.filename().empty()) leaf = leaf.parent_path();  // "out/sweep/"
+  info.name = leaf.filename().string();
+  if (info.name.empty()) info.name = "calibration_sweep";
+  info.description = "Synthetic stereo calibration sweep of " + spec.describe() + " (" +
+                     spec.toString() + "), " + std::to_string(args.views) + " views, true rig " +
+                     rig_file +
+                     " (copied to true_stereo.yaml); ground truth: the cameras in the "
+                     "target's frame; image noise " +
+                     noiseText(args.noise_dn) + " DN, seed " + std::to_string(args.seed);
+  info.created_by = "linework dataset synth --target " + spec.toString() + " --views " +
+                    std::to_string(args.views) + " --seed " + std::to_string(args.seed);
+  info.has_right = true;
+  datasets::DatasetWriter writer(args.out_dir, info, "", {.overwrite = args.overwrite});
+  std::mt19937_64 rng(args.seed);
+  const Eigen::Isometry3d T_right_left = rig.T_right_left();
+  for (size_t k = 0; k < poses.size(); ++k) {
+    const Eigen::Isometry3d T_left_target = poses[k].T_cam_target;
+    const Eigen::Isometry3d T_right_target = T_right_left * T_left_target;
+    models::StereoFrame frame;
+    frame.index = static_cast<std::int64_t>(k);
+    frame.stamp_s = static_cast<double>(k) / args.frame_rate_hz;
+    for (auto [camera, T, image] : {std::tuple{&rig.left, &T_left_target, &frame.left},
+                                    std::tuple{&rig.right, &T_right_target, &frame.right}}) {
+      if (renderer.render(*camera, *T, *image) != sim::RenderStatus::kOk)
+        throw std::runtime_error("view " + std::to_string(k) + ": " + renderer.lastError());
+      addNoise(*image, args.noise_dn, rng);
+    }
+    writer.addFrame(frame.stamp_s, frame);
+    writer.addGroundTruthPose(frame.index, "stereo_left", T_left_target.inverse());
+    writer.addGroundTruthPose(frame.index, "stereo_right", T_right_target.inverse());
+  }
+  writer.close();
+  const std::string truth = (fs::path(args.out_dir) / "true_stereo.yaml").string();
+  calibration::WriteOptions wo;
+  wo.comment = "The TRUE rig that rendered this dataset (" + info.created_by + ", from " +
+               rig_file + "): compare a calibration of the dataset with it";
+  calibration::writeStereoCalibration(truth, calibration::makeStereoCalibration(rig), wo);
+  std::cout << "wrote " << poses.size() << " stereo views of " << spec.describe() << " to "
+            << args.out_dir << " (" << rig.left.width() << "x" << rig.left.height()
+            << " px); true rig: " << truth << "\n"
+            << "calibrate: linework calibrate stereo --left '" << args.out_dir
+            << "/left/*.png' --right '" << args.out_dir << "/right/*.png' --board "
+            << spec.toString() << " --out " << args.out_dir << "/calibrated/stereo.yaml\n";
+  return 0;
+}
+
+}  // namespace
+
+int datasetSynth(const SynthArgs& args) {
+  const int sources = (args.trajectory_file.empty() ? 0 : 1) + (args.sweep.empty() ? 0 : 1) +
+                      (args.target.empty() ? 0 : 1);
+  if (sources != 1) {
+    throw std::invalid_argument(
+        "give exactly one of --trajectory FILE, --sweep NAME and --target SPEC");
+  }
+  if (!args.target.empty()) return datasetSynthTarget(args);
   const models::RobotModel robot = models::loadRobot(args.robot_file);
   const models::Environment scene = models::Environment::load(args.scene_file);
   if (!robot.stereo) {

@@ -73,15 +73,27 @@ int main(int argc, char** argv) {
                      "Vertical field of view of overview and free views, degrees (default 45)");
   render->add_option("--out", render_args.out, "PNG file to write")->required();
 
-  CLI::App* dataset = app.add_subcommand("dataset", "Datasets: synthesise, show");
+  CLI::App* dataset =
+      app.add_subcommand("dataset", "Datasets: synthesise, show, import, export, convert");
   dataset->require_subcommand(1);
   apps::SynthArgs synth_args;
   CLI::App* synth = dataset->add_subcommand(
-      "synth", "Simulate a joint trajectory, render the stereo pair, write a dataset with truth");
+      "synth",
+      "Simulate a joint trajectory (or render a calibration sweep of a target), write a dataset "
+      "with truth");
   addRobotAndScene(synth, synth_args.robot_file, synth_args.scene_file);
   synth->add_option("--trajectory", synth_args.trajectory_file,
                     "CSV of waypoints: time_s,<joint>... (rad, m)");
   synth->add_option("--sweep", synth_args.sweep, "Named sweep: default");
+  synth->add_option("--target", synth_args.target,
+                    "Calibration sweep of a target instead (as calibrate's --board: "
+                    "chessboard:9x6:0.04, aprilgrid:..., circles:...); true rig in "
+                    "OUT/true_stereo.yaml");
+  synth->add_option("--views", synth_args.views, "--target: stereo views to render")
+      ->capture_default_str();
+  synth->add_option("--rig", synth_args.rig_file,
+                    "--target: stereo calibration file of the rig to render (default: the "
+                    "robot's)");
   synth->add_option("--out", synth_args.out_dir, "Dataset folder to write")->required();
   synth->add_option("--rate", synth_args.frame_rate_hz, "Frame rate, Hz")
       ->check(CLI::PositiveNumber)
@@ -117,8 +129,8 @@ int main(int argc, char** argv) {
       ->capture_default_str();
 
   apps::CommandSet commands;
-  CLI::App* calibrate =
-      app.add_subcommand("calibrate", "Calibrate cameras: mono, stereo, hand-eye; convert files");
+  CLI::App* calibrate = app.add_subcommand(
+      "calibrate", "Calibrate cameras: mono, stereo, hand-eye; convert files; print a target");
   calibrate->require_subcommand(1);
   apps::addCalibrateCommands(*calibrate, commands);
   apps::addHandEyeCommands(*calibrate, commands);

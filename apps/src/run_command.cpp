@@ -1,10 +1,12 @@
 // `linework run`: the main job, a task sheet run by the eight agents of one process
 // (system/include/linework/system/run.hpp), in simulation or on a recording.
 //
+// Writes DIR/report.json and DIR/report.html (run.hpp, "Outputs in DIR").
+//
 //   linework run tasks/sheets/TaskOrder_InsertBolt.txt [--robot R] [--scene S]
 //                [--trials N] [--seed S] [--perturb FILE] [--plugin LIB...] [--no-pictures]
 //                [--realtime] [--record REC_DIR] [--hardware sim|replay:REC_DIR]
-//                [--bolt-features hardware|images] --out DIR
+//                [--bolt-features hardware|images] --out DIR [--overwrite]
 //
 // --hardware replay:REC_DIR runs the same agents on a recording made with --record: its
 // frames are the stereo camera, its joints a read-only arm (motion commands are refused).
@@ -24,6 +26,7 @@
 
 #include "command_set.hpp"
 #include "data_paths.hpp"
+#include "output_folders.hpp"
 
 namespace linework::apps {
 
@@ -36,6 +39,7 @@ struct RunArgs {
   std::uint64_t seed = 1;
   bool no_pictures = false;
   bool realtime = false;
+  bool overwrite = false;
   std::string record_dir;
   std::string hardware = "sim";
   std::string bolt_features = "hardware";
@@ -62,6 +66,7 @@ int runRun(const RunArgs& a) {
     throw std::invalid_argument(
         "--hardware " + a.hardware +
         ": a replay is one run of its recording (no --trials, no --record)");
+  refuseToOverwrite(a.out_dir, {"report.json", "report.html"}, "a run report", a.overwrite);
   system::checkRecordDir(o.record_dir, o.trials);  // exit 2 before anything runs
   const tasks::CommandTable table = system::checkSheet(o.config, o.sheet);
   if (!table.ok()) {
@@ -85,6 +90,7 @@ int runRun(const RunArgs& a) {
               << " trials\n";
   }
   std::cout << "report: " << r.report_file << "\n";
+  std::cout << "page: " << r.page_file << "\n";
   if (!r.strip_file.empty()) std::cout << "pictures: " << r.strip_file << "\n";
   for (const auto& p : r.plots) std::cout << "plot: " << p << "\n";
   if (!r.recording.dir.empty()) {
@@ -120,6 +126,7 @@ void addRunCommand(CLI::App& app, CommandSet& commands) {
   run->add_option("--plugin", args->plugins, "Shared library adding commands");
   run->add_flag("--no-pictures", args->no_pictures, "Skip the CG display's pictures");
   run->add_flag("--realtime", args->realtime, "Pace the simulation to the wall clock");
+  run->add_flag("--overwrite", args->overwrite, "Replace the report of an earlier run in --out");
   run->add_option("--record", args->record_dir,
                   "Record the run as a dataset (Find's stereo frames, truth, robot state, "
                   "estimates) into this new folder");

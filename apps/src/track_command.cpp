@@ -64,6 +64,7 @@
 
 #include "cli_inputs.hpp"
 #include "command_set.hpp"
+#include "frame_source.hpp"
 #include "stop_signal.hpp"
 
 namespace linework::apps {
@@ -140,15 +141,6 @@ std::string framePath(const std::string& pattern, int frame) {
   return buf;
 }
 
-/// Where the frames come from: an image sequence (--images) or a live pair (--cameras).
-/// next() fills the frame and returns kOk, kNoData at the end, kFault (message in error)
-/// on a camera fault.
-struct FrameSource {
-  std::function<models::DeviceStatus(models::StereoFrame&)> next;
-  std::string error;
-  std::string name;  ///< For the last line, e.g. "from cameras cams.yaml".
-};
-
 /// The image sequence of --images (and --right-images): frames first..last, every image
 /// checked to exist before anything runs.
 FrameSource imageSource(const TrackArgs& args, bool stereo, const models::Image& first_image) {
@@ -162,24 +154,6 @@ FrameSource imageSource(const TrackArgs& args, bool stereo, const models::Image&
     if (stereo) frame.right = vision::readImageFile(framePath(args.right_images, *k));
     ++*k;
     return models::DeviceStatus::kOk;
-  };
-  return source;
-}
-
-/// The live pair of --cameras: its frames until --frames (0: no limit) or a stop signal.
-FrameSource cameraSource(const TrackArgs& args, cameras::LiveStereoCamera& camera,
-                         const StopOnSignal& stop) {
-  auto count = std::make_shared<std::int64_t>(0);
-  FrameSource source;
-  source.name = " from cameras " + args.cameras;
-  source.next = [&args, &camera, &stop, count](models::StereoFrame& frame) {
-    while (!stop.requested() && (args.frames == 0 || *count < args.frames)) {
-      const models::DeviceStatus status = camera.grab(frame);
-      if (status == models::DeviceStatus::kNoData) continue;
-      if (status == models::DeviceStatus::kOk) ++*count;
-      return status;
-    }
-    return models::DeviceStatus::kNoData;
   };
   return source;
 }
@@ -267,7 +241,7 @@ int runTrack(const TrackArgs& args) {
                                   args.cameras + " has no baseline");
     }
     stop.emplace();
-    source = cameraSource(args, *live_camera, *stop);
+    source = liveFrameSource(*live_camera, *stop, args.frames, args.cameras);
     std::cout << "linework track: " << live_camera->description() << " ("
               << (stereo ? "stereo" : "mono, left camera") << ")\n"
               << std::flush;

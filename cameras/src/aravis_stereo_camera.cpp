@@ -6,6 +6,7 @@
 #include <algorithm>
 #include <atomic>
 #include <chrono>
+#include <cstdio>
 #include <cstring>
 #include <set>
 #include <stdexcept>
@@ -14,6 +15,7 @@
 
 #include <linework/calibration/calibration_file.hpp>
 #include <linework/cameras/aravis_stereo_camera.hpp>
+#include <linework/cameras/pixel_format.hpp>
 #include <linework/cameras/stamp_pairer.hpp>
 #include <linework/models/number_text.hpp>
 
@@ -103,8 +105,50 @@ std::string describeAravisDevices(const std::vector<AravisDeviceInfo>& devices) 
   return out;
 }
 
+/// Aravis's code of a PFNC pixel format.
+ArvPixelFormat aravisFormat(PixelFormat format) {
+  switch (format) {
+    case PixelFormat::kMono8:
+      return ARV_PIXEL_FORMAT_MONO_8;
+    case PixelFormat::kMono10:
+      return ARV_PIXEL_FORMAT_MONO_10;
+    case PixelFormat::kMono12:
+      return ARV_PIXEL_FORMAT_MONO_12;
+    case PixelFormat::kMono16:
+      return ARV_PIXEL_FORMAT_MONO_16;
+    case PixelFormat::kBayerRG8:
+      return ARV_PIXEL_FORMAT_BAYER_RG_8;
+    case PixelFormat::kBayerGR8:
+      return ARV_PIXEL_FORMAT_BAYER_GR_8;
+    case PixelFormat::kBayerGB8:
+      return ARV_PIXEL_FORMAT_BAYER_GB_8;
+    case PixelFormat::kBayerBG8:
+      return ARV_PIXEL_FORMAT_BAYER_BG_8;
+    case PixelFormat::kRGB8:
+      return ARV_PIXEL_FORMAT_RGB_8_PACKED;
+    case PixelFormat::kBGR8:
+      return ARV_PIXEL_FORMAT_BGR_8_PACKED;
+  }
+  return ARV_PIXEL_FORMAT_MONO_8;
+}
+
+/// The PFNC name of an Aravis pixel format code, or its hexadecimal code when unknown here.
+std::string aravisFormatName(ArvPixelFormat code) {
+  for (const PixelFormat f :
+       {PixelFormat::kMono8, PixelFormat::kMono10, PixelFormat::kMono12, PixelFormat::kMono16,
+        PixelFormat::kBayerRG8, PixelFormat::kBayerGR8, PixelFormat::kBayerGB8,
+        PixelFormat::kBayerBG8, PixelFormat::kRGB8, PixelFormat::kBGR8}) {
+    if (aravisFormat(f) == code) return std::string(pixelFormatName(f));
+  }
+  char hex[32];
+  std::snprintf(hex, sizeof hex, "pixel format 0x%08x", static_cast<unsigned>(code));
+  return hex;
+}
+
 struct AravisStereoCamera::Impl {
   CameraConfig config;
+  PixelFormat format = PixelFormat::kMono8;  ///< config.pixel_format.
+  ArvPixelFormat arv_format = ARV_PIXEL_FORMAT_MONO_8;
   std::optional<models::StereoRig> rig;
   Stream side[2];
   std::optional<StampPairer> pairer;
@@ -236,21 +280,21 @@ struct AravisStereoCamera::Impl {
         size_t size = 0;
         const auto* data = static_cast<const std::uint8_t*>(arv_buffer_get_data(buffer, &size));
         const int width = rig->left.width(), height = rig->left.height();
-        if (w != width || h != height ||
-            arv_buffer_get_image_pixel_format(buffer) != ARV_PIXEL_FORMAT_MONO_8 ||
-            size < static_cast<size_t>(w) * h) {
-          fault(s.who() + ": frame of " + std::to_string(w) + "x" + std::to_string(h) +
-                (arv_buffer_get_image_pixel_format(buffer) == ARV_PIXEL_FORMAT_MONO_8
-                     ? ""
-                     : " not Mono8") +
-                ", expected " + std::to_string(width) + "x" + std::to_string(height) + " Mono8");
+        const ArvPixelFormat arrived = arv_buffer_get_image_pixel_format(buffer);
+        models::Image image;
+        if (w != width || h != height || arrived != arv_format) {
+          fault(s.who() + ": frame of " + std::to_string(w) + "x" + std::to_string(h) + " " +
+                aravisFormatName(arrived) + ", expected " + std::to_string(width) + "x" +
+                std::to_string(height) + " " + config.pixel_format);
+          ok = false;
+        } else if (!toMono8(format, data, size, w, h, image.data)) {
+          fault(s.who() + ": a " + config.pixel_format + " frame of " + std::to_string(size) +
+                " bytes, expected " + std::to_string(frameBytes(format, w, h)));
           ok = false;
         } else {
-          models::Image image;
           image.width = w;
           image.height = h;
           image.channels = 1;
-          image.data.assign(data, data + static_cast<size_t>(w) * h);
           image.stamp_s = 1e-9 * static_cast<double>(arv_buffer_get_timestamp(buffer));
           pairer->push(k == 0 ? cameras::Side::kLeft : cameras::Side::kRight, std::move(image));
         }
@@ -329,6 +373,13 @@ AravisStereoCamera::AravisStereoCamera(const CameraConfig& config)
     : impl_(std::make_unique<Impl>()) {
   Impl& c = *impl_;
   c.config = config;
+  const std::optional<PixelFormat> format = parsePixelFormat(config.pixel_format);
+  if (!format) {
+    throw std::invalid_argument("pixel_format must be one of " + pixelFormatNames() + ", got '" +
+                                config.pixel_format + "'");
+  }
+  c.format = *format;
+  c.arv_format = aravisFormat(*format);
   c.rig = calibration::readStereoCalibration(config.calibration_file).rig;
   c.pairer.emplace(config.max_pair_skew_s, config.right_stamp_offset_s, kBuffersPerStream);
   c.side[0].name = "left";

@@ -3,6 +3,7 @@
 #include <vector>
 
 #include <linework/cameras/camera_config.hpp>
+#include <linework/cameras/pixel_format.hpp>
 #include <linework/models/errors.hpp>
 
 #include "yaml_io.hpp"
@@ -62,8 +63,10 @@ CameraConfig fromDocument(const yaml::Document& doc) {
   c.gain_db = numberIn(doc, require("gain_db"), "gain_db", 0, true, 48, false);
   const YAML::Node format = require("pixel_format");
   c.pixel_format = yaml::asString(doc, format, "pixel_format");
-  if (c.pixel_format != "Mono8") {
-    yaml::fail(doc, format, "pixel_format must be Mono8, got '" + c.pixel_format + "'");
+  if (!parsePixelFormat(c.pixel_format)) {
+    yaml::fail(
+        doc, format,
+        "pixel_format must be one of " + pixelFormatNames() + ", got '" + c.pixel_format + "'");
   }
   c.frame_rate_hz = numberIn(doc, require("frame_rate_hz"), "frame_rate_hz", 0, false, 1000, false);
 
@@ -81,6 +84,12 @@ CameraConfig fromDocument(const yaml::Document& doc) {
   }
   if (c.driver == CameraDriver::kV4l2 && c.trigger != TriggerMode::kFree) {
     yaml::fail(doc, trigger, "trigger: the v4l2 driver only runs free");
+  }
+  if (c.driver == CameraDriver::kV4l2 && c.pixel_format != "Mono8") {
+    yaml::fail(doc, format,
+               "pixel_format: the v4l2 driver delivers Mono8 (OpenCV converts the webcam's "
+               "colour), got '" +
+                   c.pixel_format + "'");
   }
 
   const YAML::Node skew = require("max_pair_skew_s");

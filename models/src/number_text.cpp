@@ -21,6 +21,12 @@ std::string fixedText(double v, int digits) {
   return s;
 }
 
+std::string significantText(double v, int digits) {
+  char buf[64];
+  std::snprintf(buf, sizeof buf, "%.*g", digits, v);
+  return buf;
+}
+
 double numberOrNaN(const std::string& text) {
   char* end = nullptr;
   const double d = std::strtod(text.c_str(), &end);

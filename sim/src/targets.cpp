@@ -538,6 +538,10 @@ std::string TargetRenderOptions::validate() const {
   if (multisamples < 0) {
     return "TargetRenderOptions: multisamples must be >= 0, got " + std::to_string(multisamples);
   }
+  if (background_gray < 0 || background_gray > 255) {
+    return "TargetRenderOptions: background_gray must be in [0, 255], got " +
+           std::to_string(background_gray);
+  }
   return {};
 }
 
@@ -546,6 +550,7 @@ struct TargetRenderer::Impl {
   std::unique_ptr<Renderer> renderer;
   std::string mjcf;
   std::string last_error;
+  int background_gray = 0;  ///< Output pixels without a preimage.
   // Distortion map cache for the last camera.
   std::optional<models::PinholeCamera> map_camera;
   std::optional<models::PinholeCamera> ideal_camera;
@@ -661,16 +666,27 @@ TargetRenderer::TargetRenderer(const TargetTexture& texture, const TargetRenderO
   const TargetRect& a = texture.area;
   const double t = options.thickness_m;
   std::ostringstream x;
+  const bool background = options.background_gray > 0;
+  const std::string bg = num(options.background_gray / 255.0);
   x << "<mujoco model=\"linework_target\">\n"
     << "  <visual>\n"
-    << "    <headlight ambient=\"0.4 0.4 0.4\" diffuse=\"0.6 0.6 0.6\" specular=\"0 0 0\"/>\n"
+    << (background ? "    <headlight active=\"0\" ambient=\"0 0 0\" diffuse=\"0 0 0\" specular=\"0 "
+                     "0 0\"/>\n"
+                   : "    <headlight ambient=\"0.4 0.4 0.4\" diffuse=\"0.6 0.6 0.6\" specular=\"0 "
+                     "0 0\"/>\n")
     << "  </visual>\n"
     << "  <asset>\n"
     << "    <texture name=\"target\" type=\"2d\" file=\"" << png << "\"/>\n"
     << "    <material name=\"target\" texture=\"target\" texrepeat=\"1 1\" texuniform=\"false\"\n"
     << "              emission=\"1\" specular=\"0\" shininess=\"0\" reflectance=\"0\" "
-       "rgba=\"1 1 1 1\"/>\n"
-    << "  </asset>\n"
+       "rgba=\"1 1 1 1\"/>\n";
+  if (background) {
+    // emission 0.7: MuJoCo still adds 0.3 rgba with the headlight off (see the header).
+    x << "    <material name=\"background\" emission=\"0.7\" specular=\"0\" shininess=\"0\" "
+         "reflectance=\"0\" rgba=\""
+      << bg << " " << bg << " " << bg << " 1\"/>\n";
+  }
+  x << "  </asset>\n"
     << "  <worldbody>\n"
     << "    <!-- Front face at z = 0 of the target frame (= the world frame). -->\n"
     << "    <geom name=\"target\" type=\"box\" material=\"target\" contype=\"0\" "
@@ -678,10 +694,15 @@ TargetRenderer::TargetRenderer(const TargetTexture& texture, const TargetRenderO
     << "          pos=\"" << num(0.5 * (a.x_min_m + a.x_max_m)) << " "
     << num(0.5 * (a.y_min_m + a.y_max_m)) << " " << num(-0.5 * t) << "\"\n"
     << "          size=\"" << num(0.5 * a.width_m()) << " " << num(0.5 * a.height_m()) << " "
-    << num(0.5 * t) << "\"/>\n"
-    << "  </worldbody>\n"
+    << num(0.5 * t) << "\"/>\n";
+  if (background) {
+    x << "    <geom name=\"background\" type=\"box\" contype=\"0\" conaffinity=\"0\" "
+         "pos=\"0 0 -5\" size=\"100 100 0.01\" material=\"background\"/>\n";
+  }
+  x << "  </worldbody>\n"
     << "</mujoco>\n";
   impl_->mjcf = x.str();
+  impl_->background_gray = options.background_gray;
   try {
     impl_->world = std::make_unique<World>(World::fromMjcf(impl_->mjcf));
     RendererOptions ro;
@@ -738,7 +759,8 @@ RenderStatus TargetRenderer::render(const models::PinholeCamera& camera,
   toGray(m.rgb, ideal);
   cv::Mat src(ideal.height, ideal.width, CV_8UC1, ideal.data.data());
   cv::Mat dst;
-  cv::remap(src, dst, m.map_x, m.map_y, cv::INTER_LINEAR, cv::BORDER_CONSTANT, cv::Scalar(0));
+  cv::remap(src, dst, m.map_x, m.map_y, cv::INTER_LINEAR, cv::BORDER_CONSTANT,
+            cv::Scalar(m.background_gray));
   gray.width = camera.width();
   gray.height = camera.height();
   gray.channels = 1;

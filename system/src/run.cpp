@@ -13,6 +13,7 @@
 #include <linework/system/run.hpp>
 
 #include "pictures.hpp"
+#include "run_report_page.hpp"
 #include "util.hpp"
 
 namespace linework::system {
@@ -252,6 +253,7 @@ RunOutcome runTask(const RunOptions& options, std::ostream* progress) {
   }
   outcome.report_file = dir + "/report.json";
   std::ofstream(outcome.report_file) << reportJson(options, outcome);
+  outcome.page_file = writeRunPage(options, outcome);
   return outcome;
 }
 

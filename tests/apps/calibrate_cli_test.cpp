@@ -162,9 +162,9 @@ TEST(CalibrateCli, BadInputExitsWithStatus2AndWritesNothing) {
   // Unequal counts.
   expectBadInput(q(d / "left/0[0-7].pgm"), R, board,
                  "--left matches 8 files but --right matches 9");
-  // A board never found (10x7 inner corners are not on the 9x6 board).
-  expectBadInput(L, R, "chessboard:10x7:0.040",
-                 "was never found in both images of any of the 9 pairs");
+  // A board never found (10x7 inner corners are not on the 9x6 board): refused after
+  // the first 5 views (see FailsEarly below).
+  expectBadInput(L, R, "chessboard:10x7:0.040", "no chessboard 10x7 inner corners");
   // A malformed board.
   expectBadInput(L, R, "chessboard:9x6",
                  "target 'chessboard:9x6': expected chessboard:COLSxROWS:SQUARE_M");
@@ -194,6 +194,81 @@ TEST(CalibrateCli, BadInputExitsWithStatus2AndWritesNothing) {
   expectBadInput(q(broken / "l/*.pgm"), q(broken / "r/*.pgm"), board,
                  "image size changes within the set: '" + (broken / "l" / "03.pgm").string() +
                      "' is 320x240 px");
+}
+
+// Issue 23: a wrong board size is refused after the first 5 views (not after detecting
+// the whole set), naming the board expected and the one the images show.
+TEST(CalibrateCli, WrongBoardSizeFailsAfterTheFirstFiveViewsSayingWhatIsThere) {
+  const fs::path d = pairsDir();
+  const fs::path out = linework::testing::testTempDir();
+  const auto r = runLinework("calibrate stereo --left " + q(d / "left/*.pgm") + " --right " +
+                             q(d / "right/*.pgm") + " --board chessboard:10x7:0.040 --out " +
+                             q(out / "stereo.yaml") + " --cache " + q(out / "cache"));
+  EXPECT_EQ(r.status, 2) << r.output;
+  EXPECT_THAT(
+      r.output,
+      HasSubstr("linework: no chessboard 10x7 inner corners, 40 mm squares (--board "
+                "chessboard:10x7:0.04) in the first 5 views (" +
+                (d / "left" / "00.pgm").string() + " … " + (d / "left" / "04.pgm").string() +
+                "); the views show a chessboard of 9x6 inner "
+                "corners: check --board (COLSxROWS counts inner corners for a "
+                "chessboard, tags for an AprilGrid, circles for a circle grid)"));
+  EXPECT_FALSE(fs::exists(out / "stereo.yaml"));
+  // Only the 5 probed left images were detected (the cache holds one file per image
+  // detected), not the 18 images of the set.
+  int cached = 0;
+  for ([[maybe_unused]] const auto& f : fs::directory_iterator(out / "cache")) ++cached;
+  EXPECT_EQ(cached, 5);
+  // Mono shares the check.
+  const auto m = runLinework("calibrate mono --images " + q(d / "left/*.pgm") +
+                             " --board chessboard:10x7:0.040 --out " + q(out / "left.yaml"));
+  EXPECT_EQ(m.status, 2) << m.output;
+  EXPECT_THAT(m.output, HasSubstr("in the first 5 views (" + (d / "left" / "00.pgm").string() +
+                                  " … " + (d / "left" / "04.pgm").string() +
+                                  "); the views show a chessboard of 9x6 inner corners"));
+}
+
+TEST(CalibrateCli, ImagesWithoutABoardShowNothingBoardLike) {
+  const fs::path dir = linework::testing::testTempDir();
+  lm::Image gray;
+  gray.width = 320;
+  gray.height = 240;
+  gray.channels = 1;
+  gray.data.assign(320 * 240, 90);
+  for (int i = 0; i < 2; ++i) writePgm(dir / ("blank" + std::to_string(i) + ".pgm"), gray);
+  const auto r = runLinework("calibrate mono --images " + q(dir / "blank*.pgm") +
+                             " --board aprilgrid:6x6:0.04:0.3 --out " + q(dir / "m.yaml"));
+  EXPECT_EQ(r.status, 2) << r.output;
+  EXPECT_THAT(r.output, HasSubstr("in the first 2 views (" + (dir / "blank0.pgm").string() + " … " +
+                                  (dir / "blank1.pgm").string() +
+                                  "); the views show nothing board-like: check --board"));
+}
+
+// Issue 23: --out and --report into folders that do not exist yet: they are made.
+TEST(CalibrateCli, OutputFoldersAreCreated) {
+  const fs::path d = pairsDir();
+  const fs::path out = linework::testing::testTempDir();
+  const auto r = runLinework("calibrate stereo --left " + q(d / "left/*.pgm") + " --right " +
+                             q(d / "right/*.pgm") + " --board chessboard:9x6:0.040 --folds 0 " +
+                             "--out " + q(out / "new" / "deeper" / "stereo.yaml") + " --report " +
+                             q(out / "reports" / "report.json"));
+  ASSERT_EQ(r.status, 0) << r.output;
+  EXPECT_TRUE(fs::exists(out / "new" / "deeper" / "stereo.yaml"));
+  EXPECT_TRUE(fs::exists(out / "reports" / "report.json"));
+  const auto m =
+      runLinework("calibrate mono --images " + q(d / "left/*.pgm") +
+                  " --board chessboard:9x6:0.040 --folds 0 --out " + q(out / "mono" / "left.yaml"));
+  ASSERT_EQ(m.status, 0) << m.output;
+  EXPECT_TRUE(fs::exists(out / "mono" / "left.yaml"));
+  // A path under a file cannot be made: refused before any work, naming the file.
+  linework::testing::writeText(out / "afile", "x");
+  const auto bad = runLinework("calibrate stereo --left " + q(d / "left/*.pgm") + " --right " +
+                               q(d / "right/*.pgm") + " --board chessboard:9x6:0.040 --out " +
+                               q(out / "afile" / "sub" / "stereo.yaml"));
+  EXPECT_EQ(bad.status, 2) << bad.output;
+  EXPECT_THAT(bad.output,
+              HasSubstr("linework: --out '" + (out / "afile" / "sub" / "stereo.yaml").string() +
+                        "': '" + (out / "afile").string() + "' is not a folder"));
 }
 
 }  // namespace

@@ -132,11 +132,11 @@ TEST(CaptureCli, FakePairRecordsAFinishedDataset) {
 TEST(CaptureCli, InterruptStopsCleanly) {
   const fs::path dir = linework::testing::testTempDir();
   const fs::path config = writeConfig(dir, "Fake_1", "Fake_1");
-  // SIGINT after 3 s of an unlimited capture (timeout sends it; --preserve-status returns
-  // the capture's own exit status).
-  const auto r =
-      runLinework("capture --cameras " + config.string() + " --out " + (dir / "ds").string(),
-                  "timeout --preserve-status -s INT 3");
+  // SIGINT 2 s after an unlimited capture said it began (its handlers are installed by
+  // then, however loaded the machine).
+  const auto r = linework::testing::runLineworkAndSignal(
+      "capture --cameras " + config.string() + " --out " + (dir / "ds").string(), SIGINT,
+      "linework capture: aravis", 2.0, (dir / "capture.log").string());
   ASSERT_EQ(r.status, 0) << r.output;
   EXPECT_NE(r.output.find("; stopped by a signal\n"), std::string::npos) << r.output;
   const ld::Dataset ds = ld::Dataset::open((dir / "ds").string());

@@ -167,3 +167,33 @@ TEST(Cli, TriangulateRecoversProjectedPointsAndNamesBadLines) {
   EXPECT_EQ(b.output,
             bad + ":2: expected u_left,v_left,u_right,v_right (four numbers), got '1,2,x,4'\n");
 }
+
+// Issue 23: a result already in --out is kept, the same way by every command that
+// writes a folder of results, until --overwrite is given. The check comes before any work
+// (here nothing else is valid: no dataset, no run), so the texts are the whole output.
+TEST(Cli, EveryCommandKeepsAnEarlierResultWithoutOverwrite) {
+  const auto dir = std::filesystem::temp_directory_path() / "linework_cli_test" / "kept";
+  std::filesystem::create_directories(dir);
+  for (const char* name : {"report.json", "summary.json", "run.yaml"}) {
+    std::ofstream(dir / name) << "{}\n";
+  }
+  const std::string out = dir.string();
+  const std::vector<std::pair<std::string, std::string>> cases = {
+      {"run tasks/sheets/TaskOrder_InsertBolt.txt --out " + out, "a run report"},
+      {"eval datasets/samples/default_sweep --estimates " + out + " --out " + out,
+       "an evaluation report"},
+      {"tune-vf --gains constant:1 --trials 1 --out " + out, "a tune-vf result"},
+      {"replay datasets/samples/default_sweep --object CrossArm --out " + out, "estimates"},
+  };
+  for (const auto& [args, what] : cases) {
+    const auto r = runLinework(args);
+    EXPECT_EQ(r.status, 2) << args << "\n" << r.output;
+    EXPECT_EQ(r.output, "linework: " + out + ": already holds " + what + " (give --overwrite)\n")
+        << args;
+  }
+  // The files are untouched.
+  std::ifstream in(dir / "report.json");
+  std::string text;
+  std::getline(in, text);
+  EXPECT_EQ(text, "{}");
+}

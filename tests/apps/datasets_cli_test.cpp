@@ -42,6 +42,29 @@ std::string lastLine(const std::string& out) {
   return nl == std::string::npos ? s : s.substr(nl + 1);
 }
 
+// A run folder whose poses are the sample's ground truth T_cam_obj of frames [0, frames),
+// moved by X in the camera (X T_cam_obj), and whose point is the true hole.
+void writeTruthRun(const fs::path& dir, const ld::Dataset& ds, std::int64_t frames,
+                   const Eigen::Isometry3d& X = Eigen::Isometry3d::Identity()) {
+  ld::EstimatesWriter w(dir.string());
+  for (std::int64_t k = 0; k < frames; ++k) {
+    ld::PoseEstimate p;
+    p.frame = k;
+    p.T_ref_obj =
+        X * ds.groundTruthPose(k, "stereo_left")->inverse() * *ds.groundTruthPose(k, "CrossArm");
+    w.addPose(p);
+    ld::PointEstimate q;
+    q.frame = k;
+    q.name = "Hole_RoadSide_CrossArm";
+    q.p_m = ds.groundTruthPose(k, "stereo_left")->inverse() *
+            *ds.groundTruthPoint(k, "Hole_RoadSide_CrossArm");
+    w.addPoint(q);
+  }
+  ld::RunInfo info;
+  info.object = "CrossArm";
+  w.close(info);
+}
+
 }  // namespace
 
 TEST(ReplayEvalCli, SampleRoundTripMeetsTheTrackerAccuracy) {
@@ -82,26 +105,7 @@ TEST(ReplayEvalCli, SampleRoundTripMeetsTheTrackerAccuracy) {
 
 TEST(ReplayEvalCli, GroundTruthAgainstItselfIsZero) {
   const fs::path dir = linework::testing::testTempDir();
-  const ld::Dataset ds = ld::Dataset::open(kSample);
-  {
-    ld::EstimatesWriter w((dir / "truth").string());
-    for (std::int64_t k = 0; k < ds.size(); ++k) {
-      ld::PoseEstimate p;
-      p.frame = k;
-      p.T_ref_obj =
-          ds.groundTruthPose(k, "stereo_left")->inverse() * *ds.groundTruthPose(k, "CrossArm");
-      w.addPose(p);
-      ld::PointEstimate q;
-      q.frame = k;
-      q.name = "Hole_RoadSide_CrossArm";
-      q.p_m = ds.groundTruthPose(k, "stereo_left")->inverse() *
-              *ds.groundTruthPoint(k, "Hole_RoadSide_CrossArm");
-      w.addPoint(q);
-    }
-    ld::RunInfo info;
-    info.object = "CrossArm";
-    w.close(info);
-  }
+  writeTruthRun(dir / "truth", ld::Dataset::open(kSample), 21);
   const auto ev = runLinework("eval " + kSample + " --estimates " + (dir / "truth").string() +
                               " --out " + (dir / "report").string() + " --no-plots");
   ASSERT_EQ(ev.status, 0) << ev.output;
@@ -113,6 +117,68 @@ TEST(ReplayEvalCli, GroundTruthAgainstItselfIsZero) {
   EXPECT_LE(j["poses"]["rotation_deg"]["max"].get<double>(), 1e-9);
   EXPECT_LE(j["points"]["error_mm"]["max"].get<double>(), 1e-9);
   EXPECT_TRUE(j["motion_commands"].is_null());
+}
+
+TEST(ReplayEvalCli, SeveralRunsSideBySideWithAlignment) {
+  // The truth, and the truth moved by a known rigid offset in the camera (10 mm, 2 deg): the
+  // absolute errors see the offset, se3 alignment removes it, the RPE never sees it
+  // (relative_pose_error.hpp: P = X Q cancels).
+  const fs::path dir = linework::testing::testTempDir();
+  const ld::Dataset ds = ld::Dataset::open(kSample);
+  Eigen::Isometry3d X = Eigen::Isometry3d::Identity();
+  X.linear() = Eigen::AngleAxisd(2.0 * M_PI / 180.0, Eigen::Vector3d::UnitY()).toRotationMatrix();
+  X.translation() = Eigen::Vector3d(0.006, 0, 0.008);
+  writeTruthRun(dir / "truth", ds, 21);
+  writeTruthRun(dir / "moved", ds, 21, X);
+  const std::string runs =
+      " --estimates " + (dir / "truth").string() + " " + (dir / "moved").string() + " --out ";
+  const auto raw = runLinework("eval " + kSample + runs + (dir / "raw").string() + " --no-plots");
+  ASSERT_EQ(raw.status, 0) << raw.output;
+  const auto r = report(dir / "raw");
+  ASSERT_EQ(r["runs"].size(), 2u);
+  EXPECT_EQ(r["runs"][1]["estimates"], (dir / "moved").string());
+  EXPECT_EQ(r["runs"][1]["poses"]["alignment"]["method"], "none");
+  // The rotation turns the ~1.4 m object position by 2 deg: ~49 mm, plus the 10 mm shift.
+  EXPECT_GT(r["runs"][1]["poses"]["translation_mm"]["mean"].get<double>(), 20.0);
+  EXPECT_NEAR(r["runs"][1]["poses"]["rotation_deg"]["mean"].get<double>(), 2.0, 1e-9);
+  // Relative motions exact in both runs: rounding of poses.csv's 17 digits (~1e-16 m).
+  for (int k = 0; k < 2; ++k) {
+    EXPECT_EQ(r["runs"][k]["poses"]["rpe"]["pairs"], 20);
+    EXPECT_LE(r["runs"][k]["poses"]["rpe"]["translation_mm"]["max"].get<double>(), 1e-9);
+  }
+  // Each run's own report folder, and the side-by-side table.
+  EXPECT_EQ(report(dir / "raw" / "run_2")["estimates"], (dir / "moved").string());
+  EXPECT_THAT(raw.output, HasSubstr("run 2: " + (dir / "moved").string() + "\n"));
+  EXPECT_THAT(raw.output,
+              HasSubstr("\nrun" + std::string((dir / "moved").string().size() - 3, ' ') +
+                        "     ok  t mean mm"));
+
+  // se3: the offset comes back (X^-1: 2 deg) and the errors vanish; with plots, one plot
+  // of both runs' errors.
+  const auto al = runLinework("eval " + kSample + runs + (dir / "se3").string() + " --align se3");
+  ASSERT_EQ(al.status, 0) << al.output;
+  const auto a = report(dir / "se3")["runs"][1]["poses"];
+  EXPECT_EQ(a["alignment"]["method"], "se3");
+  EXPECT_NEAR(a["alignment"]["rotation_deg"].get<double>(), 2.0, 1e-9);
+  EXPECT_LE(a["translation_mm"]["max"].get<double>(), 1e-6);
+  EXPECT_LE(a["rotation_deg"]["max"].get<double>(), 1e-6);
+  EXPECT_GT(fs::file_size(dir / "se3" / "translation_errors.png"), 1000u);
+  EXPECT_GT(fs::file_size(dir / "se3" / "run_1" / "pose_errors.png"), 1000u);
+
+  // Too few ok frames to align: the run is named when there are several.
+  writeTruthRun(dir / "two", ds, 2);
+  const auto few = runLinework("eval " + kSample + " --estimates " + (dir / "two").string() +
+                               " --align sim3 --no-plots --out " + (dir / "few").string());
+  EXPECT_EQ(few.status, 2);
+  EXPECT_EQ(lastLine(few.output),
+            "linework: --align sim3 needs at least 3 ok frames of 'CrossArm', got 2");
+  const auto few2 = runLinework("eval " + kSample + " --estimates " + (dir / "truth").string() +
+                                " " + (dir / "two").string() + " --align se3 --no-plots --out " +
+                                (dir / "few").string());
+  EXPECT_EQ(few2.status, 2);
+  EXPECT_EQ(lastLine(few2.output),
+            "linework: " + (dir / "two").string() +
+                ": --align se3 needs at least 3 ok frames of 'CrossArm', got 2");
 }
 
 TEST(ReplayEvalCli, BadInputsSayWhatAndExitTwo) {
@@ -142,6 +208,16 @@ TEST(ReplayEvalCli, BadInputsSayWhatAndExitTwo) {
        "FILE (T_cam_obj: 4x4 row-major in m, or a ViSP .0.pos)"},
       {"eval " + kSample + " --estimates " + (dir / "none").string() + out,
        (dir / "none" / "run.yaml").string() + ": no run.yaml: not a Linework run folder"},
+      // The options are checked before any run is read.
+      {"eval " + kSample + " --estimates " + (dir / "none").string() + " --delta 0" + out,
+       "linework: --delta must be a whole number of frames >= 1, got 0"},
+      {"eval " + kSample + " --estimates " + (dir / "none").string() + " --delta-m 0" + out,
+       "linework: --delta-m must be a distance in metres > 0, got 0"},
+      {"eval " + kSample + " --estimates " + (dir / "none").string() + " --delta 2 --delta-m 1" +
+           out,
+       "linework: give --delta or --delta-m, not both"},
+      {"eval " + kSample + " --estimates " + (dir / "none").string() + " --align foo" + out,
+       "linework: --align must be none, se3 or sim3, got 'foo'"},
       {"dataset import --format tiff" + out,
        "linework: --format must be sequence, euroc or rosbag, got 'tiff'"},
       {"dataset import --format sequence --left img.pgm --intrinsics 1,1,1,1" + out,

@@ -8,7 +8,9 @@
 
 #include <chrono>
 #include <nlohmann/json.hpp>
+#include <sstream>
 #include <thread>
+#include <vector>
 
 #include <linework/agents/message.hpp>
 #include <linework/sim_system/sim_hardware.hpp>
@@ -154,6 +156,30 @@ TEST(RunCli, RunWritesTheReportAndTheRecordingAndExitsZero) {
   EXPECT_EQ(eval["points"]["ok"], 1);
   EXPECT_NEAR(eval["points"]["error_mm"]["mean"].get<double>(), find_mm, 5e-4);
   EXPECT_EQ(j["record"]["frames"], 1);
+}
+
+// Issue 23: with --log-level off a run prints its result lines and nothing else, on
+// stdout or stderr (the libraries' own chatter, ViSP's "> 62 points" of every model load
+// among it, goes to the log at debug: vision/src/visp_output.hpp). The lines are the run's
+// header, the outcome, one per command, the task's summary and the reports' paths.
+TEST(RunCli, LogLevelOffPrintsOnlyTheResultLines) {
+  const auto dir = testTempDir();
+  const std::string sheet = (dir / "TaskOrder_FindMoveP.txt").string();
+  writeText(sheet, kFindMoveP);
+  const auto r = runLinework("--log-level off run " + sheet +
+                             " --perturb none --no-pictures --out " + (dir / "out").string());
+  ASSERT_EQ(r.status, 0) << r.output;
+  std::vector<std::string> lines;
+  std::istringstream in(r.output);
+  for (std::string line; std::getline(in, line);) lines.push_back(line);
+  ASSERT_EQ(lines.size(), 7u) << r.output;
+  EXPECT_EQ(lines[0].rfind("Running " + sheet + " (2 commands) in simulation", 0), 0u) << lines[0];
+  EXPECT_EQ(lines[1].rfind("succeeded (", 0), 0u) << lines[1];
+  EXPECT_EQ(lines[2].rfind("  1 Find         succeeded", 0), 0u) << lines[2];
+  EXPECT_EQ(lines[3].rfind("  2 MoveP        succeeded", 0), 0u) << lines[3];
+  EXPECT_EQ(lines[4].rfind("FindMoveP: succeeded (2 commands, ", 0), 0u) << lines[4];
+  EXPECT_EQ(lines[5], "report: " + (dir / "out" / "report.json").string());
+  EXPECT_EQ(lines[6], "page: " + (dir / "out" / "report.html").string());
 }
 
 // The same task with the agents in two processes on loopback TCP gives the same result as

@@ -41,13 +41,6 @@ fs::path writeInitPose(const fs::path& dir) {
   return path;
 }
 
-std::vector<std::string> lines(const fs::path& path) {
-  std::ifstream in(path);
-  std::vector<std::string> out;
-  for (std::string l; std::getline(in, l);) out.push_back(l);
-  return out;
-}
-
 std::string args(const fs::path& dir, const fs::path& out) {
   return "track --cameras " + writeConfig(dir).string() + " --model " + kModel + " --init-pose " +
          writeInitPose(dir).string() + " --out " + out.string();
@@ -69,7 +62,7 @@ TEST(TrackCamerasCli, FakePairIsReadAndEveryFrameIsLost) {
                           "; not tracked: 10 lost\n"),
             std::string::npos)
       << r.output;
-  const auto csv = lines(out);
+  const auto csv = linework::testing::readLines(out);
   ASSERT_EQ(csv.size(), 11u);
   EXPECT_EQ(csv[0], "frame,tx,ty,tz,qx,qy,qz,qw,status");
   for (int k = 0; k < 10; ++k) {
@@ -82,9 +75,10 @@ TEST(TrackCamerasCli, FakePairIsReadAndEveryFrameIsLost) {
 TEST(TrackCamerasCli, InterruptWritesThePosesSoFar) {
   const fs::path dir = linework::testing::testTempDir();
   const fs::path out = dir / "poses.csv";
-  // SIGINT after 5 s of an unlimited run (timeout sends it; --preserve-status returns
-  // track's own exit status).
-  const auto r = runLinework(args(dir, out), "timeout --preserve-status -s INT 5");
+  // SIGINT 3 s after an unlimited run said it began (its handlers are installed by then,
+  // however loaded the machine; the 3 s are for the model to load and frames to come).
+  const auto r = linework::testing::runLineworkAndSignal(
+      args(dir, out), SIGINT, "linework track: aravis", 3.0, (dir / "track.log").string());
   EXPECT_EQ(r.status, 1) << r.output;
   const std::regex last(
       "tracked 0 of ([0-9]+) frames \\(stereo, edge\\+klt\\) from cameras .* -> " + out.string() +
@@ -93,7 +87,7 @@ TEST(TrackCamerasCli, InterruptWritesThePosesSoFar) {
   ASSERT_TRUE(std::regex_search(r.output, m, last)) << r.output;
   EXPECT_EQ(m[1].str(), m[2].str());
   EXPECT_GT(std::stoi(m[1].str()), 0);
-  EXPECT_EQ(lines(out).size(), std::stoul(m[1].str()) + 1);
+  EXPECT_EQ(linework::testing::readLines(out).size(), std::stoul(m[1].str()) + 1);
 }
 
 TEST(TrackCamerasCli, CamerasExcludeTheImageOptions) {

@@ -1,6 +1,8 @@
 // `linework tune-vf` as a user runs it: a small grid (2 gains x 1 trial) writes its
-// summary and plots and recommends one of the gains; bad grids and trial counts are
-// refused with exit status 2 and the full text.
+// summary and plots, recommends one of the gains with the ranking rule and warns that it is
+// at the edge of the grid (with two gains it always is) and that one trial cannot tell it
+// from the other; bad grids and trial counts are refused with exit status 2 and the full
+// text. The rule, intervals and warnings themselves: gain_ranking_test.cpp.
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
@@ -31,6 +33,18 @@ TEST(TuneVfCli, SmallGridWritesSummaryPlotsAndRecommendsAGain) {
   ASSERT_EQ(r.status, 0) << r.output;
   EXPECT_THAT(r.output, HasSubstr("tune-vf: 2 gains x 1 trials (seeds 3..3)"));
   EXPECT_THAT(r.output, ::testing::ContainsRegex("recommended: constant (0.8|1.6) \\(success"));
+  EXPECT_THAT(r.output,
+              HasSubstr("ranking: the highest success rate, then the shortest mean time to "
+                        "converge, then the smallest mean final error"));
+  // Which of the two wins is the simulation's; either is at an edge.
+  EXPECT_THAT(r.output, ::testing::ContainsRegex(
+                            "warning: the recommended gain (0.8 is the smallest|1.6 is the "
+                            "largest) tried: the best may lie beyond; extend the grid\n"));
+  // One trial: no interval ("n/a"), so the runner-up cannot be told apart (when both
+  // succeeded, the time decides; else the Wilson intervals of 1/1 and 0/1 overlap).
+  EXPECT_THAT(r.output, ::testing::ContainsRegex(
+                            "warning: the recommended gain constant (0.8|1.6) (cannot be told "
+                            "from|is within noise of) the runner-up constant (0.8|1.6)"));
   // One header and one row per gain.
   const std::string csv = readAll(out / "summary.csv");
   EXPECT_EQ(std::count(csv.begin(), csv.end(), '\n'), 3) << csv;
@@ -39,6 +53,13 @@ TEST(TuneVfCli, SmallGridWritesSummaryPlotsAndRecommendsAGain) {
   const std::string json = readAll(out / "summary.json");
   EXPECT_THAT(json, HasSubstr("\"recommended\": \"constant "));
   EXPECT_THAT(json, HasSubstr("\"label\": \"constant 0.8\""));
+  EXPECT_THAT(json, HasSubstr("\"ranking_rule\": \"the highest success rate, then the shortest "
+                              "mean time to converge, then the smallest mean final error"));
+  EXPECT_THAT(json, HasSubstr("\"time_to_converge_s_ci95\": null"));  // 1 trial: n/a
+  EXPECT_THAT(json, HasSubstr("\"success_rate_ci95\": ["));           // Wilson, even at n = 1
+  EXPECT_THAT(json, HasSubstr("\"warnings\": ["));
+  EXPECT_THAT(json, HasSubstr("tried: the best may lie beyond; extend the grid"));
+  EXPECT_THAT(json, HasSubstr("\"tolerance_px\": 0.02"));  // the sheet's
   // The plots exist and are PNG files (gnuplot is a dependency of the tool).
   for (const char* png : {"error_vs_time.png", "summary.png"}) {
     ASSERT_TRUE(fs::exists(out / png)) << png;

@@ -9,6 +9,7 @@
 // the 10 s figure is from a manual `linework capture` run (README draft).
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <filesystem>
 #include <stdexcept>
 #include <string>
@@ -31,10 +32,13 @@ std::string calibrationPath() {
 /// loaded machine the two stamps of one exposure differ by the threads' wake-up latency:
 /// pairing tests allow 15 ms (< 16.7 ms, half the period at 30 Hz).
 lc::CameraConfig config(const std::string& extra = "", const std::string& left = "Fake_1",
-                        const std::string& skew_s = "0.015") {
+                        const std::string& skew_s = "0.015",
+                        const std::string& pixel_format = "Mono8") {
   return lc::parseCameraConfig("driver: aravis\nleft: " + left +
                                    "\nright: Fake_1\nexposure_us: 5000\ngain_db: 1\n"
-                                   "pixel_format: Mono8\nframe_rate_hz: 30\ntrigger: free\n"
+                                   "pixel_format: " +
+                                   pixel_format +
+                                   "\nframe_rate_hz: 30\ntrigger: free\n"
                                    "max_pair_skew_s: " +
                                    skew_s + "\ncalibration: " + calibrationPath() + "\n" + extra,
                                "test.yaml");
@@ -73,6 +77,35 @@ TEST(AravisStereoCamera, FakePairStreamsPairedFrames) {
   EXPECT_GE(counts.paired, 30);
   EXPECT_EQ(counts.unpaired[0], 0);
   EXPECT_EQ(counts.unpaired[1], 0);
+}
+
+// The Fake cameras also send Mono16, BayerRG8 and RGB8 (not Mono12 nor BGR8: "'Mono12' not
+// an entry"). Each arrives as Mono8 of the calibration's size; the simulated image is a
+// diagonal ramp across the whole gray range (black to white in every frame), so a
+// conversion that kept the wrong bits or bytes would not span it: at least 128 levels
+// between the darkest and brightest pixel. The conversions' arithmetic is in
+// pixel_format_test.cpp.
+TEST(AravisStereoCamera, OtherPixelFormatsArriveAsMono8) {
+  for (const std::string format : {"Mono16", "BayerRG8", "RGB8"}) {
+    lc::AravisStereoCamera camera(config("", "Fake_1", "0.015", format));
+    EXPECT_EQ(camera.description(),
+              "aravis: left 'Fake_1', right 'Fake_1', 320x240 " + format + ", 30.0 Hz free");
+    lm::StereoFrame frame;
+    int ok = 0;
+    for (int attempt = 0; attempt < 30 && ok < 3; ++attempt) {
+      const lm::DeviceStatus status = camera.grab(frame);
+      if (status == lm::DeviceStatus::kNoData) continue;
+      ASSERT_EQ(status, lm::DeviceStatus::kOk) << format << ": " << camera.lastError();
+      for (const lm::Image* image : {&frame.left, &frame.right}) {
+        EXPECT_EQ(image->channels, 1) << format;
+        ASSERT_EQ(image->data.size(), 320u * 240u) << format;
+        const auto [lo, hi] = std::minmax_element(image->data.begin(), image->data.end());
+        EXPECT_GE(*hi - *lo, 128) << format;
+      }
+      ++ok;
+    }
+    EXPECT_EQ(ok, 3) << format;
+  }
 }
 
 TEST(AravisStereoCamera, SkewAboveTheLimitIsUnpaired) {

@@ -93,8 +93,14 @@ TEST(CameraConfig, ChoicesAreChecked) {
             "dir/cams.yaml:1:9: driver must be aravis or v4l2, got 'gige'");
   EXPECT_EQ(errorOf(withLine(8, "trigger: line1")),
             "dir/cams.yaml:8:10: trigger must be free, software or hardware, got 'line1'");
-  EXPECT_EQ(errorOf(withLine(6, "pixel_format: RGB8")),
-            "dir/cams.yaml:6:15: pixel_format must be Mono8, got 'RGB8'");
+  EXPECT_EQ(errorOf(withLine(6, "pixel_format: RGB8")), "no error");
+  EXPECT_EQ(errorOf(withLine(6, "pixel_format: Mono14")),
+            "dir/cams.yaml:6:15: pixel_format must be one of Mono8, Mono10, Mono12, Mono16, "
+            "BayerRG8, BayerGR8, BayerGB8, BayerBG8, RGB8, BGR8, got 'Mono14'");
+  const std::string v4l2_bayer = withLine(6, "pixel_format: BayerRG8");
+  EXPECT_EQ(errorOf("driver: v4l2\n" + v4l2_bayer.substr(v4l2_bayer.find('\n') + 1)),
+            "dir/cams.yaml:6:15: pixel_format: the v4l2 driver delivers Mono8 (OpenCV converts "
+            "the webcam's colour), got 'BayerRG8'");
   EXPECT_EQ(errorOf(withLine(1, "driver: v4l2") + ""), "no error");
   const std::string v4l2_software = withLine(8, "trigger: software");
   EXPECT_EQ(errorOf("driver: v4l2\n" + v4l2_software.substr(v4l2_software.find('\n') + 1)),

@@ -140,8 +140,10 @@ TEST(Evaluate, MissingTruthAndForeignFramesAreErrorsNamingTheFrame) {
   ld::Estimates e = truthEstimates(ds);
   for (auto& p : e.poses) p.object = "CrossArm";
   e.points.clear();
+  ld::EvaluationOptions pole;
+  pole.object = "Pole";
   try {
-    ld::evaluate(ds, e, {.object = "Pole", .camera = ""});
+    ld::evaluate(ds, e, pole);
     FAIL();
   } catch (const std::invalid_argument& x) {
     EXPECT_EQ(std::string(x.what()),
@@ -149,7 +151,7 @@ TEST(Evaluate, MissingTruthAndForeignFramesAreErrorsNamingTheFrame) {
   }
   e = truthEstimates(ds);  // poses without an object name are of the evaluated object
   try {
-    ld::evaluate(ds, e, {.object = "Pole", .camera = ""});
+    ld::evaluate(ds, e, pole);
     FAIL();
   } catch (const std::invalid_argument& x) {
     EXPECT_EQ(std::string(x.what()), "frame 0: no ground truth of 'Pole'");
@@ -170,5 +172,115 @@ TEST(Evaluate, MissingTruthAndForeignFramesAreErrorsNamingTheFrame) {
     FAIL();
   } catch (const std::invalid_argument& x) {
     EXPECT_EQ(std::string(x.what()), "frame 2: no ground-truth point 'Bolt'");
+  }
+}
+
+TEST(Evaluate, AlignmentRemovesAKnownSimilarityOfTheWholeEstimate) {
+  const ld::Dataset ds = makeDataset(linework::testing::testTempDir() / "ds");
+  ld::Estimates e = truthEstimates(ds);
+  // Each estimate is S^-1 applied to the truth, S = (s, R, t): R(P) = R^T R(Q),
+  // t(P) = R^T (t(Q) - t) / s, so S P = Q (trajectory_alignment.hpp).
+  const Eigen::Matrix3d R = lm::fromRpy({0, 0, 0}, {0.1, 0.2, -0.3}).linear();
+  const Eigen::Vector3d t(0.05, -0.02, 0.1);
+  const double s = 0.8;
+  for (auto& p : e.poses) {
+    Eigen::Isometry3d P = Eigen::Isometry3d::Identity();
+    P.linear() = R.transpose() * p.T_ref_obj.linear();
+    P.translation() = R.transpose() * (p.T_ref_obj.translation() - t) / s;
+    p.T_ref_obj = P;
+  }
+  const ld::Evaluation raw = ld::evaluate(ds, e);
+  EXPECT_GT(raw.poses.translation_mm.max, 10.0);  // 20% of ~1 m positions
+  EXPECT_EQ(raw.poses.alignment.method, ld::AlignmentMethod::kNone);
+  ld::EvaluationOptions o;
+  o.align = ld::AlignmentMethod::kSim3;
+  const ld::Evaluation ev = ld::evaluate(ds, e, o);
+  // Noiseless, 12 random poses: exact to rounding (~1e-15); 1e-9 is the margin used above.
+  EXPECT_NEAR(ev.poses.alignment.scale, s, 1e-9);
+  EXPECT_LE((ev.poses.alignment.R - R).cwiseAbs().maxCoeff(), 1e-9);
+  EXPECT_LE((ev.poses.alignment.t_m - t).cwiseAbs().maxCoeff(), 1e-9);
+  EXPECT_LE(ev.poses.translation_mm.max, 1e-9);
+  EXPECT_LE(ev.poses.rotation_deg.max, 1e-9);
+  // The RPE is of the aligned estimate: exact motions.
+  EXPECT_EQ(ev.poses.rpe.pairs.size(), static_cast<std::size_t>(kFrames - 1));
+  EXPECT_LE(ev.poses.rpe.translation_mm.max, 1e-9);
+  const std::string report = ev.report();
+  EXPECT_NE(report.find("  aligned (sim3, Umeyama on 12 frames): rotation "), std::string::npos)
+      << report;
+  EXPECT_NE(report.find("scale 0.8; fit residual "), std::string::npos) << report;
+  const std::string json = ev.toJson("ds", "run");
+  EXPECT_NE(json.find("\"alignment\": {\"method\": \"sim3\", \"frames\": 12, \"scale\": 0.8"),
+            std::string::npos)
+      << json;
+}
+
+TEST(Evaluate, RelativePoseErrorPairsSkipLostFrames) {
+  const ld::Dataset ds = makeDataset(linework::testing::testTempDir() / "ds");
+  ld::Estimates e = truthEstimates(ds);
+  e.poses[3].status = "lost";
+  // Delta 1 over frames 0..11 without 3: (0,1), (1,2), then (4,5) ... (10,11): 2 + 7 pairs.
+  const ld::Evaluation ev = ld::evaluate(ds, e);
+  EXPECT_EQ(ev.poses.rpe.pairs.size(), 9u);
+  EXPECT_EQ(ev.poses.rpe.pairs[2].first_frame, 4);
+  EXPECT_LE(ev.poses.rpe.translation_mm.max, 1e-9);
+  EXPECT_NE(ev.report().find("  RPE at 1 frame: 9 pairs; translation mean "), std::string::npos)
+      << ev.report();
+  ld::EvaluationOptions o;
+  o.rpe.delta_m = 1e6;  // far longer than the path: no pair, said so
+  EXPECT_NE(ld::evaluate(ds, e, o).report().find(
+                "  RPE at 1e+06 m: no pair of ok frames at that delta\n"),
+            std::string::npos);
+}
+
+TEST(Evaluate, NeesOutsideItsBandIsAWarning) {
+  const ld::Dataset ds = makeDataset(linework::testing::testTempDir() / "ds");
+  ld::Estimates e = truthEstimates(ds);
+  // 5 mm off with a stated 1 mm sigma per axis: NEES 25 at every point, far above the 95%
+  // band of 12 points, [chi2_inv(0.025; 36), chi2_inv(0.975; 36)] / 12 = [21.34, 54.44] / 12.
+  for (auto& q : e.points) q.p_m += Eigen::Vector3d(0.003, 0, 0.004);
+  const ld::Evaluation ev = ld::evaluate(ds, e);
+  ASSERT_TRUE(ev.points.nees_band.has_value());
+  EXPECT_EQ(ev.points.nees_band->verdict, ld::NeesBand::Verdict::kAbove);
+  const std::string report = ev.report();
+  EXPECT_NE(report.find("; warning: covariance too small: mean NEES 25 above the 95% band "
+                        "[1.78, 4.54] for 12 points\n"),
+            std::string::npos)
+      << report;
+  EXPECT_NE(ev.toJson("ds", "run")
+                .find("\"verdict\": \"above\", \"warning\": \"covariance too "
+                      "small: mean NEES 25 above"),
+            std::string::npos);
+  // The truth itself (NEES 0) is below the band: the covariance is too large for it.
+  EXPECT_EQ(ld::evaluate(ds, truthEstimates(ds)).points.nees_band->verdict,
+            ld::NeesBand::Verdict::kBelow);
+}
+
+TEST(Evaluate, TooFewFramesToAlignAndRepeatedFramesAreErrors) {
+  const ld::Dataset ds = makeDataset(linework::testing::testTempDir() / "ds");
+  ld::Estimates e = truthEstimates(ds);
+  for (std::size_t k = 2; k < e.poses.size(); ++k) e.poses[k].status = "lost";
+  ld::EvaluationOptions o;
+  o.align = ld::AlignmentMethod::kSe3;
+  try {
+    ld::evaluate(ds, e, o);
+    FAIL();
+  } catch (const std::invalid_argument& x) {
+    EXPECT_EQ(std::string(x.what()), "--align se3 needs at least 3 ok frames of 'CrossArm', got 2");
+  }
+  e = truthEstimates(ds);
+  e.poses[5].frame = 4;
+  try {
+    ld::evaluate(ds, e);
+    FAIL();
+  } catch (const std::invalid_argument& x) {
+    EXPECT_EQ(std::string(x.what()), "frame 4: two ok pose estimates of 'CrossArm'");
+  }
+  o = {};
+  o.rpe.delta_frames = 0;
+  try {
+    ld::evaluate(ds, truthEstimates(ds), o);
+    FAIL();
+  } catch (const std::invalid_argument& x) {
+    EXPECT_EQ(std::string(x.what()), "--delta must be a whole number of frames >= 1, got 0");
   }
 }

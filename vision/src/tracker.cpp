@@ -108,6 +108,8 @@ bool TrackerOptions::isValid(std::string* why) const {
   if (init_refine_iterations < 0) return fail("init_refine_iterations must be >= 0");
   if (loss.min_edge_features < 0 || loss.min_klt_features < 0)
     return fail("loss.min_*_features must be >= 0");
+  if (!(loss.min_edge_support >= 0 && loss.min_edge_support <= 1))
+    return fail("loss.min_edge_support must be in [0, 1]");
   if (!(loss.max_projection_error_deg > 0) || !(loss.max_residual_px > 0) ||
       !(loss.max_translation_jump_m > 0) || !(loss.max_rotation_jump_deg > 0))
     return fail("loss thresholds must be > 0");

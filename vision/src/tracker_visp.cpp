@@ -31,8 +31,10 @@
 #include <stdexcept>
 
 #include <linework/models/errors.hpp>
+#include <linework/models/number_text.hpp>
 
 #include "tracker_internal.hpp"
+#include "visp_output.hpp"
 
 namespace linework::vision {
 
@@ -438,7 +440,7 @@ struct ModelTracker::Impl {
     }
     // initFromPose, not setPose: ViSP 3.5's setPose re-initialises anyway for models with
     // cylinders and prints a warning per frame.
-    tracker->initFromPose(images, poses);
+    withVispOutputLogged([&] { tracker->initFromPose(images, poses); });
     return true;
   }
 
@@ -482,11 +484,13 @@ struct ModelTracker::Impl {
 
     if (!options.config_xml.empty()) {
       try {
-        if (is_stereo) {
-          tracker->loadConfigFile(options.config_xml, options.config_xml, false);
-        } else {
-          tracker->loadConfigFile(options.config_xml, false);
-        }
+        withVispOutputLogged([&] {
+          if (is_stereo) {
+            tracker->loadConfigFile(options.config_xml, options.config_xml, false);
+          } else {
+            tracker->loadConfigFile(options.config_xml, false);
+          }
+        });
       } catch (const vpException& e) {
         throw models::ParseError({options.config_xml, 0, 0},
                                  std::string("ViSP cannot read the tracker config: ") + e.what());
@@ -524,11 +528,13 @@ struct ModelTracker::Impl {
     tracker->setProjectionErrorComputation(true);
     tracker->setCovarianceComputation(options.compute_covariance);
     try {
-      if (is_stereo) {
-        tracker->loadModel(model_file, model_file, false);
-      } else {
-        tracker->loadModel(model_file, false);
-      }
+      withVispOutputLogged([&] {
+        if (is_stereo) {
+          tracker->loadModel(model_file, model_file, false);
+        } else {
+          tracker->loadModel(model_file, false);
+        }
+      });
     } catch (const vpException& e) {
       throw models::ParseError({model_file, 0, 0},
                                std::string("ViSP cannot load the model: ") + e.what());
@@ -563,9 +569,9 @@ struct ModelTracker::Impl {
       clouds[names[0]] = depth_loaded ? &pipes[0].cloud : &empty;
       widths[names[0]] = depth_loaded ? pipes[0].camera.width() : 0;
       heights[names[0]] = depth_loaded ? pipes[0].camera.height() : 0;
-      tracker->track(images, clouds, widths, heights);
+      withVispOutputLogged([&] { tracker->track(images, clouds, widths, heights); });
     } else {
-      tracker->track(images);
+      withVispOutputLogged([&] { tracker->track(images); });
     }
   }
 
@@ -578,7 +584,7 @@ struct ModelTracker::Impl {
       images[names[1]] = &pipes[1].I;
       poses[names[1]] = toVisp(T_right_left * T_cam_obj);
     }
-    tracker->initFromPose(images, poses);
+    withVispOutputLogged([&] { tracker->initFromPose(images, poses); });
   }
 
   // Fills the pose and diagnostics from the tracker's state; checks loss.
@@ -644,6 +650,14 @@ struct ModelTracker::Impl {
                !(diag.projection_error_deg <= loss.max_projection_error_deg)) {
       why = "projection error " + std::to_string(diag.projection_error_deg) + " deg > " +
             std::to_string(loss.max_projection_error_deg);
+    } else if (options.refine.enabled && (options.features & kEdgeFeature) &&
+               diag.refine_candidates > 0 &&
+               double(diag.refine_samples) / diag.refine_candidates < loss.min_edge_support) {
+      why = "edge support " +
+            models::fixedText(double(diag.refine_samples) / diag.refine_candidates, 3) + " < " +
+            models::fixedText(loss.min_edge_support, 3) + " (" +
+            std::to_string(diag.refine_samples) + " of " + std::to_string(diag.refine_candidates) +
+            " model samples on an image edge)";
     } else if (!(diag.residual_px <= loss.max_residual_px)) {
       why = "residual " + std::to_string(diag.residual_px) + " px > " +
             std::to_string(loss.max_residual_px);

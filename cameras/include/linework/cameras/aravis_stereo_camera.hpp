@@ -39,9 +39,12 @@ std::string describeAravisDevices(const std::vector<AravisDeviceInfo>& devices);
 
 class AravisStereoCamera : public LiveStereoCamera {
  public:
-  /// Opens both cameras, sets region (0, 0, calibration width x height), Mono8, exposure,
-  /// gain (auto exposure and auto gain off), trigger and frame rate, and starts streaming.
+  /// Opens both cameras, sets region (0, 0, calibration width x height), the config's pixel
+  /// format (frames are converted to Mono8 as pixel_format.hpp says), exposure, gain (auto
+  /// exposure and auto gain off), trigger and frame rate, and starts streaming.
   /// Throws std::invalid_argument:
+  ///   - "pixel_format must be one of <pixelFormatNames>, got 'X'" (a config not read by
+  ///     readCameraConfig);
   ///   - "left camera 'ID': no such camera (Aravis sees: <describeAravisDevices>)";
   ///   - "left camera 'ID' and right camera 'ID2' are the same device" (one device cannot
   ///     be both; Fake_1 excepted: every open of it is a new simulated camera);
@@ -58,7 +61,9 @@ class AravisStereoCamera : public LiveStereoCamera {
   /// See live_stereo_camera.hpp. Fault texts: "left camera 'ID': lost (the device stopped
   /// answering)" when Aravis reports the control connection lost; "left camera 'ID': no
   /// frame for S s" when one camera sends nothing for max(2 s, 20 frame periods) while
-  /// streaming free or software-triggered; "left camera 'ID': frame of WxH, expected WxH".
+  /// streaming free or software-triggered; "left camera 'ID': frame of WxH FORMAT, expected
+  /// WxH FORMAT" (another size or pixel format arrived); "left camera 'ID': a FORMAT frame of
+  /// N bytes, expected M" (a short buffer).
   models::DeviceStatus grab(models::StereoFrame& frame) override;
   std::string lastError() const override;
   CaptureCounts counts() const override;

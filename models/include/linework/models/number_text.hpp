@@ -12,6 +12,10 @@ std::string exactText(double v);
 /// rounding ("-0.000") is written without its sign.
 std::string fixedText(double v, int digits = 3);
 
+/// `digits` significant digits ("%.*g", e.g. 0.8806 or 1.234e+04 for 4); "nan", "inf",
+/// "-inf" as printf.
+std::string significantText(double v, int digits = 4);
+
 /// The whole of `text` as a number (strtod's syntax); NaN when it is empty, not a number
 /// or has anything after the number.
 double numberOrNaN(const std::string& text);

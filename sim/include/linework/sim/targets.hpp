@@ -232,6 +232,15 @@ struct TargetRenderOptions {
   int max_height_px = 2048;
   double thickness_m = 0.005;  ///< The board is a box behind the z = 0 plane.
   int multisamples = 4;        ///< RendererOptions::multisamples.
+  /// Gray level (1..255) of a uniform background behind the board, or 0: none (black).
+  /// The background is a large plane 5 m behind the board; with it the headlight is off,
+  /// and its material has emission 0.7, because MuJoCo 2.2's fixed-function lighting
+  /// still adds 0.3 rgba (measured: emission 1 rendered 110 as 143; 0.7 renders 30, 110,
+  /// 200 exactly); the board's emissive texture is unchanged (white 255, black 0). A mid-gray
+  /// background is what OpenCV's classic chessboard detector needs with CALIB_CB_NORMALIZE_IMAGE:
+  /// its histogram equalisation stretches the noise of a black background into spurious quads
+  /// (measured: most close-up views of a 9x6 board missed on black, 1 DN noise).
+  int background_gray = 0;
   std::string validate() const;
 };
 
@@ -249,7 +258,7 @@ struct TargetRenderOptions {
 /// larger ideal render (principal point shifted so it contains every undistorted ray
 /// of the output, plus 2 px) resampled bilinearly through the distortion map (each output
 /// pixel p_d samples the ideal image where camera.undistort(p_d) projects); output
-/// pixels without a preimage are black.
+/// pixels without a preimage are black (background_gray when set).
 class TargetRenderer {
  public:
   /// Builds the world and the renderer. Throws std::invalid_argument for bad options or

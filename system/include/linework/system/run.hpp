@@ -16,6 +16,8 @@
 //   report.json        per command: line, agent, status, duration_s, message, its key
 //                      results (numbers as numbers); `success`; with trials: success_rate
 //                      and, per key figure, {n, mean, median, p95, max}
+//   report.html        the same for people on one self-contained page (the commands'
+//                      table, the warnings, the pictures and plots embedded; no network)
 //   perturbation.yaml  the drawn truth (trials: perturbations/trial_<i>.yaml)
 //   find_left.png, fig9a_find.png, view_<NN>_<Command>.png, fig9_strip.png   (pictures)
 //   movevf.dat, movefc.dat, plot_movevf.png, plot_movefc.png                 (servo)
@@ -86,6 +88,7 @@ struct RunOutcome {
   double success_rate = 0.0;
   bool success = false;  ///< Every trial succeeded (TrialOutcome::succeeded).
   std::string report_file;
+  std::string page_file;   ///< DIR/report.html.
   std::string strip_file;  ///< "" when no pictures.
   std::vector<std::string> plots;
   RecordingInfo recording;  ///< dir "" without --record.

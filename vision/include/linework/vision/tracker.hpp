@@ -64,7 +64,13 @@
 // itself: ViSP 3.5 returned NaN on a frame of the rendered default sweep, in an ASan build
 // only, whose edges, residual and pose were those of the good frames around it; the other
 // checks still apply, and diagnostics().message says so); residual_px is above
-// max_residual_px; or the pose jumped by more than max_translation_jump_m /
+// max_residual_px; the edge support (the fraction of the visible model's refinement
+// samples that found an image edge) is below min_edge_support, the acceptance bound of
+// pose refinement: a model that slid along a bar whose ends are hidden still matches the
+// bar's long edges with a small residual, but its insulators and end faces find no edges
+// (on a rendered boom slew, 15 frames 15-410 mm off were kOk without it, with support
+// 0.24-0.48 against 0.47-0.69 for the frames within 5 mm); or the pose jumped by more
+// than max_translation_jump_m /
 // max_rotation_jump_deg since the last good frame. On loss the tracker asks its pose
 // prior (setPosePrior: the Environment DB and robot kinematics, AprilTags with known
 // placement (apriltag.hpp), ...) for a pose, re-initialises there, refines on the same
@@ -145,6 +151,10 @@ struct TrackerLossOptions {
   int min_klt_features = 10;
   double max_projection_error_deg = 30.0;
   double max_residual_px = 2.5;
+  /// Edge support (TrackDiagnostics: refine_samples / refine_candidates) below this is a
+  /// loss, with the sub-pixel refinement on: pose refinement's acceptance bound
+  /// (pose_refinement.hpp step 4). In [0, 1]; 0 turns the check off.
+  double min_edge_support = 0.5;
   double max_translation_jump_m = 0.10;
   double max_rotation_jump_deg = 15.0;
 };
