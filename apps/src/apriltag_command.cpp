@@ -27,6 +27,7 @@
 
 #include "cli_inputs.hpp"
 #include "command_set.hpp"
+#include "output_folders.hpp"
 
 namespace linework::apps {
 
@@ -61,7 +62,7 @@ int runAprilTag(const AprilTagArgs& a) {
   if (a.family != "tag36h11")
     throw std::invalid_argument("--family '" + a.family +
                                 "' is not supported: Linework detects tag36h11 only");
-  checkOutputPath(a.out, "--out");
+  checkCreatableOutputPath(a.out, "--out");
   const std::vector<std::string> files = expandGlob(a.images, "--images");
   const models::Image first = vision::readImageFile(files.front());
   const models::PinholeCamera camera = cameraOf(a, first);
@@ -101,6 +102,7 @@ int runAprilTag(const AprilTagArgs& a) {
       csv << "\n";
     }
   }
+  createOutputFolders(a.out);
   writeFileAtomically(a.out, csv.str());
   std::cout << tags << " tag pose(s) in " << images_with_tags << " of " << files.size()
             << " image(s) -> " << a.out << "\n";

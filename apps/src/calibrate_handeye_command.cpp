@@ -32,6 +32,7 @@
 
 #include "cli_inputs.hpp"
 #include "command_set.hpp"
+#include "output_folders.hpp"
 
 namespace linework::apps {
 
@@ -168,6 +169,7 @@ std::string row(const Eigen::MatrixXd& m) {
 }
 
 int handEye(const HandEyeArgs& a) {
+  checkCreatableOutputPath(a.out_file, "--out");
   lc::HandEyeOptions options;
   if (a.mode == "eye-in-hand") {
     options.mode = lc::HandEyeMode::kEyeInHand;
@@ -301,6 +303,7 @@ int handEye(const HandEyeArgs& a) {
     }
     o << "}\n";
   }
+  createOutputFolders(a.out_file);
   writeFileAtomically(a.out_file, o.str());
   std::cout << r.report() << " -> " << a.out_file << "\n";
   return 0;
@@ -329,6 +332,12 @@ int convert(const ConvertArgs& a) {
   } else {
     throw std::invalid_argument("--from must be opencv, ros or visp, got '" + a.from + "'");
   }
+  checkCreatableOutputPath(a.out, "--out");
+  checkCreatableOutputPath(a.out_right, "--out-right");
+  checkCreatableOutputPath(a.out_extrinsics, "--out-extrinsics");
+  createOutputFolders(a.out);
+  createOutputFolders(a.out_right);
+  createOutputFolders(a.out_extrinsics);
   if (a.to == "opencv") {
     lc::WriteOptions w;
     w.comment = "Converted by linework calibrate convert from " + a.from + ": " + a.calib_files[0];

@@ -39,18 +39,6 @@ std::vector<std::string> expandGlob(const std::string& pattern, const std::strin
   return files;
 }
 
-void checkOutputPath(const std::string& path, const std::string& option) {
-  if (path.empty()) return;
-  const fs::path parent = fs::absolute(path).parent_path();
-  std::error_code ec;
-  if (!fs::is_directory(parent, ec))
-    throw std::invalid_argument(option + " '" + path + "': folder '" + parent.string() +
-                                "' does not exist");
-  if (::access(parent.c_str(), W_OK) != 0)
-    throw std::invalid_argument(option + " '" + path + "': folder '" + parent.string() +
-                                "' is not writable");
-}
-
 void writeFileAtomically(const std::string& path, const std::string& text) {
   models::writeFileAtomically(path, text);
 }

@@ -12,9 +12,6 @@ namespace linework::apps {
 /// The files (not folders) that a shell glob matches, sorted. Throws when none match
 /// ("--images 'x/*.png' matches no file (quote the pattern ...)").
 std::vector<std::string> expandGlob(const std::string& pattern, const std::string& option);
-/// Nothing for "" (the option was not given); throws when the path's folder does not
-/// exist or is not writable.
-void checkOutputPath(const std::string& path, const std::string& option);
 /// Writes `text` to a temporary file beside `path` and renames it over `path`, so readers
 /// see the old file or the new one, never a part. Throws std::runtime_error
 /// "cannot write 'PATH'[: why]" (the temporary file removed) when either step fails.

@@ -35,6 +35,7 @@
 #include <linework/sim/world.hpp>
 
 #include "commands.hpp"
+#include "output_folders.hpp"
 
 namespace linework::apps {
 
@@ -203,11 +204,7 @@ void checkOutputPath(const std::string& out) {
     throw std::invalid_argument("--out: the image is written as PNG; give a .png file, got '" +
                                 out + "'");
   }
-  const fs::path parent = fs::path(out).parent_path();
-  std::error_code ec;
-  if (!parent.empty() && !fs::is_directory(parent, ec)) {
-    throw std::invalid_argument("--out: folder " + parent.string() + " does not exist");
-  }
+  checkCreatableOutputPath(out, "--out");
 }
 
 }  // namespace
@@ -292,6 +289,7 @@ int render(const RenderArgs& args) {
       << " m looking at " << viewpoint.look_at_world.transpose() << " m";
     what = s.str();
   }
+  createOutputFolders(args.out);
   writePng(args.out, rgb);
   std::cout << "wrote " << args.out << " (" << rgb.width << " x " << rgb.height << " px): " << what
             << "\n";

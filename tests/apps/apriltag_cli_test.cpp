@@ -132,8 +132,11 @@ TEST(AprilTagCli, RefusesBadInputSayingWhat) {
           " --tag-size 0.08 --out " + out);
   EXPECT_EQ(r.status, 2);
   EXPECT_THAT(r.output, HasSubstr("x.png: the image is 64x48 px but the camera is 640x480 px"));
+  // An --out under a file cannot be made (a missing folder would be).
+  linework::testing::writeText(dir / "file", "x");
   r = run("--images '" + (dir / "im").string() + "/*.png' " + kIntrinsics +
-          " --tag-size 0.08 --out " + (dir / "no" / "p.csv").string());
+          " --tag-size 0.08 --out " + (dir / "file" / "p.csv").string());
   EXPECT_EQ(r.status, 2);
-  EXPECT_THAT(r.output, HasSubstr("' does not exist"));
+  EXPECT_THAT(r.output, HasSubstr("linework: --out '" + (dir / "file" / "p.csv").string() + "': '" +
+                                  (dir / "file").string() + "' is not a folder"));
 }
