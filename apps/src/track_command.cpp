@@ -65,6 +65,7 @@
 #include "cli_inputs.hpp"
 #include "command_set.hpp"
 #include "frame_source.hpp"
+#include "output_folders.hpp"
 #include "stop_signal.hpp"
 
 namespace linework::apps {
@@ -202,6 +203,7 @@ std::string notTrackedText(const std::map<std::string, int>& counts) {
 
 int runTrack(const TrackArgs& args) {
   const bool live = !args.cameras.empty();
+  checkCreatableOutputPath(args.out, "--out");
   if (!live && args.images.empty()) {
     throw std::invalid_argument(
         "give the frames: --images PATTERN with --first and --last, or --cameras CONFIG");
@@ -339,6 +341,7 @@ int runTrack(const TrackArgs& args) {
   if (tty) std::fprintf(stderr, "\n");
   const bool stopped_by_signal = stop && stop->requested();
   stop.reset();
+  createOutputFolders(args.out);
   writeFileAtomically(args.out, csv.str());
   if (grabbed == models::DeviceStatus::kFault) {
     std::cerr << "linework track: " << live_camera->lastError() << " (the " << total
