@@ -1,6 +1,5 @@
 // report.json (nlohmann-json) and PNG plots (OpenCV drawing) of a calibration. Keys:
 // calibration_report.hpp.
-#include <unistd.h>
 
 #include <algorithm>
 #include <cmath>
@@ -14,6 +13,7 @@
 #include <stdexcept>
 
 #include <linework/calibration/calibration_report.hpp>
+#include <linework/models/atomic_file.hpp>
 
 namespace linework::calibration {
 
@@ -29,37 +29,11 @@ json intrinsicsJson(const Eigen::Matrix<double, 9, 1>& k) {
   return j;
 }
 
-void writeAtomically(const std::string& path, const std::string& bytes) {
-  const fs::path target(path);
-  std::string name = target.filename().string();
-  name.insert(0, 1, '.');
-  name += ".tmp";
-  name += std::to_string(::getpid());
-  const fs::path tmp = target.parent_path() / name;
-  {
-    std::ofstream out(tmp, std::ios::binary);
-    if (!out)
-      throw std::runtime_error("cannot write '" + path + "': cannot create " + tmp.string());
-    out.write(bytes.data(), static_cast<std::streamsize>(bytes.size()));
-    out.close();
-    if (!out) {
-      std::error_code ec;
-      fs::remove(tmp, ec);
-      throw std::runtime_error("cannot write '" + path + "'");
-    }
-  }
-  std::error_code ec;
-  fs::rename(tmp, target, ec);
-  if (ec) {
-    fs::remove(tmp, ec);
-    throw std::runtime_error("cannot write '" + path + "': " + ec.message());
-  }
-}
-
 void writePng(const std::string& path, const cv::Mat& image) {
   std::vector<uchar> buf;
   if (!cv::imencode(".png", image, buf)) throw std::runtime_error("cannot encode PNG for " + path);
-  writeAtomically(path, std::string(buf.begin(), buf.end()));
+  models::writeFileAtomically(
+      path, std::string_view(reinterpret_cast<const char*>(buf.data()), buf.size()));
 }
 
 std::string fmt(double v, int precision = 3) {
@@ -203,7 +177,7 @@ std::string calibrationReportJson(const CalibrationResult& r, const ReportContex
 
 void writeCalibrationReport(const std::string& path, const CalibrationResult& result,
                             const ReportContext& context) {
-  writeAtomically(path, calibrationReportJson(result, context));
+  models::writeFileAtomically(path, calibrationReportJson(result, context));
 }
 
 void writeResidualPlot(const std::string& path, const CalibrationResult& r) {

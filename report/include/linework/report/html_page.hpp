@@ -3,9 +3,9 @@
 // tables and PNG images. Nothing is loaded from elsewhere: the style is an inline
 // <style>, there is no script, no font and no link, and every image is embedded as a
 // data:image/png;base64 URI (Base64 by yaml-cpp's YAML::EncodeBase64). Every text given
-// is escaped (models::escapeMarkup, models/markup_text.hpp), so a file name or message holding '<' or '&' shows as it
-// is; a '\n' in a text starts a new line (of its paragraph or table cell). Used by `linework eval`
-// (REPORT/report.html) and `linework run` (OUT/report.html).
+// is escaped (models::escapeMarkup, models/markup_text.hpp), so a file name or message holding '<'
+// or '&' shows as it is; a '\n' in a text starts a new line (of its paragraph or table cell). Used
+// by `linework eval` (REPORT/report.html) and `linework run` (OUT/report.html).
 //
 //   report::HtmlPage page("linework eval: CrossArm");
 //   page.keyValues({{"frames ok", "10 of 10"}, {"translation RMSE", "0.61 mm"}});
